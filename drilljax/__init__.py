@@ -1,0 +1,28 @@
+"""drilljax: differentiable simulation of drillstring lateral whirl and torsional stick-slip
+with impact dampers and a torsional damper.
+
+The public API is re-exported here; see the README for a tour.
+"""
+
+from . import _config  # noqa: F401  (enables float64)
+from .assembly import assemble as assemble
+from .assembly import axial_tension as axial_tension
+from .assembly import node_depths as node_depths
+from .case import Case as Case
+from .case import get as get
+from .case import replace as replace
+from .casefile import CaseError as CaseError
+from .casefile import builtin_cases as builtin_cases
+from .casefile import load_case as load_case
+from .casefile import load_case_dict as load_case_dict
+from .elements import element_matrices as element_matrices
+from .modal import Modes as Modes
+from .modal import campbell as campbell
+from .modal import complex_modes as complex_modes
+from .modal import critical_speeds_rad as critical_speeds_rad
+from .modal import natural_frequencies as natural_frequencies
+from .modal import synchronous_modes as synchronous_modes
+from .reports import critical_speeds_report as critical_speeds_report
+from .reports import modal_analysis as modal_analysis
+
+__version__ = "0.1.0"

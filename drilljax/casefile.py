@@ -1,0 +1,305 @@
+"""Reading, overriding, validating and writing case files (TOML).
+
+A case file is a TOML document following `drilljax.schema.SCHEMA`. Built-in cases
+ship in `drilljax/cases/`. Every error is a `CaseError` whose message names the
+key and the problem in one line.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+import jax.numpy as jnp
+import tomli_w
+
+from .case import (
+    Bit, Case, CrossCoupling, Impactors, Lumped, Operation, Section, Spring,
+    TorsionalDamper, Unbalance,
+)
+from .schema import ARRAY_TABLES, NAMED_TABLES, SCHEMA, SECTION, Key
+
+AUTO_POINTS = ("O", "A", "B", "D")
+
+
+class CaseError(ValueError):
+    """A case that cannot be read or is physically invalid; the message is one line."""
+
+
+def builtin_cases() -> list[str]:
+    """Names of the cases shipped with drilljax."""
+    folder = resources.files("drilljax") / "cases"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def read_case_dict(source: str | Path) -> dict:
+    """The raw TOML dict of a built-in case name or a path to a TOML file."""
+    path = Path(source)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise CaseError(f"{source}: no such case file")
+        text = path.read_text()
+    elif str(source) in builtin_cases():
+        text = (resources.files("drilljax") / "cases" / f"{source}.toml").read_text()
+    else:
+        names = ", ".join(builtin_cases())
+        raise CaseError(f"{source}: unknown case (built-in cases: {names}; or give a path to a .toml file)")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise CaseError(f"{source}: malformed TOML: {e}") from None
+
+
+def _schema_at(parts: list[str]) -> Key | dict | None:
+    """The schema entry of a dotted key (the name inside a named table is skipped)."""
+    if not parts or parts[0] not in SCHEMA:
+        return None
+    node = SCHEMA[parts[0]]
+    rest = parts[2:] if parts[0] in NAMED_TABLES else parts[1:]
+    if parts[0] in NAMED_TABLES and len(parts) < 2:
+        return None
+    for p in rest:
+        if not isinstance(node, dict) or p not in node:
+            return None
+        node = node[p]
+    return node
+
+
+def apply_override(raw: dict, assignment: str) -> dict:
+    """Apply ``KEY=VALUE`` (VALUE a TOML literal) to a raw case dict, in a copy."""
+    if "=" not in assignment:
+        raise CaseError(f"{assignment}: an override must read KEY=VALUE")
+    key, text = (s.strip() for s in assignment.split("=", 1))
+    parts = key.split(".")
+    spec = _schema_at(parts)
+    if not isinstance(spec, Key):
+        raise CaseError(f"{key}: unknown key")
+    try:
+        value = tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        if spec.kind not in ("str", "choice"):
+            raise CaseError(f"{key}: {text!r} is not a TOML value") from None
+        value = text
+    out = copy.deepcopy(raw)
+    node = out
+    for p in parts[:-1]:
+        if p in node and not isinstance(node[p], dict):
+            raise CaseError(f"{key}: {p} is not a table")
+        node = node.setdefault(p, {})
+    if parts[0] in NAMED_TABLES and parts[1] not in raw.get(parts[0], {}):
+        raise CaseError(f"{key}: the case has no {parts[0][:-1]} named {parts[1]!r}")
+    node[parts[-1]] = value
+    return out
+
+
+def _value(key: str, spec: Key, value):
+    """Check one value against its schema entry; return it normalised."""
+    kind = spec.kind
+    if kind in ("float", "int"):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if kind == "int":
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        if not ok:
+            raise CaseError(f"{key}: must be {'an integer' if kind == 'int' else 'a number'}, got {value!r}")
+        if not math.isfinite(value):
+            raise CaseError(f"{key}: must be finite, got {value}")
+        _bound(key, spec.check, value)
+        return float(value) if kind == "float" else int(value)
+    if kind == "floats":
+        if not isinstance(value, list):
+            raise CaseError(f"{key}: must be a list of numbers, got {value!r}")
+        return [_value(f"{key}[{i}]", Key("float", spec.unit, "", check="positive"), v)
+                for i, v in enumerate(value)]
+    if kind == "strs":
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise CaseError(f"{key}: must be a list of point names, got {value!r}")
+        return list(value)
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise CaseError(f"{key}: must be true or false, got {value!r}")
+        return value
+    if not isinstance(value, str):
+        raise CaseError(f"{key}: must be a string, got {value!r}")
+    if kind == "choice" and value not in spec.choices:
+        raise CaseError(f"{key}: must be one of {', '.join(spec.choices)}, got {value!r}")
+    return value
+
+
+def _bound(key, check, v):
+    if check == "positive" and not v > 0:
+        raise CaseError(f"{key}: must be positive, got {v}")
+    if check == "nonnegative" and not v >= 0:
+        raise CaseError(f"{key}: must not be negative, got {v}")
+    if check == "fraction" and not 0 <= v <= 1:
+        raise CaseError(f"{key}: must lie in [0, 1], got {v}")
+    if check == "poisson" and not 0 <= v < 0.5:
+        raise CaseError(f"{key}: must lie in [0, 0.5), got {v}")
+
+
+def _table(prefix: str, spec: dict, raw: dict, required: bool = False) -> dict:
+    if not isinstance(raw, dict):
+        raise CaseError(f"{prefix}: must be a table")
+    for k in raw:
+        if k not in spec:
+            raise CaseError(f"{prefix}.{k}: unknown key")
+    out = {}
+    for k, s in spec.items():
+        key = f"{prefix}.{k}"
+        if k in raw:
+            out[k] = _value(key, s, raw[k])
+        elif s.default is None and required:
+            raise CaseError(f"{key}: missing")
+        else:
+            out[k] = copy.deepcopy(s.default)
+    return out
+
+
+def resolve(raw: dict) -> dict:
+    """Merge defaults into a raw case dict and validate it; returns the full case dict."""
+    for k in raw:
+        if k not in SCHEMA:
+            raise CaseError(f"{k}: unknown key")
+    out: dict = {}
+    for k in ("name", "description", "gravity"):
+        out[k] = _value(k, SCHEMA[k], raw[k]) if k in raw else SCHEMA[k].default
+    for k in ("operation", "impactors", "torsional_damper", "bit", "cross_coupling", "unbalance", "supports"):
+        out[k] = _table(k, SCHEMA[k], raw.get(k, {}))
+    sections = raw.get("sections")
+    if not isinstance(sections, dict) or not sections:
+        raise CaseError("sections: at least one section is required")
+    out["sections"] = {}
+    for name, sec in sections.items():
+        s = _table(f"sections.{name}", SECTION, sec, required=True)
+        if not s["inner_diameter"] < s["outer_diameter"]:
+            raise CaseError(f"sections.{name}.inner_diameter: must be smaller than outer_diameter "
+                            f"({s['inner_diameter']} >= {s['outer_diameter']})")
+        out["sections"][name] = s
+    out["points"] = {}
+    for name, pt in raw.get("points", {}).items():
+        if name in AUTO_POINTS:
+            raise CaseError(f"points.{name}: {name} is defined by the mesh and cannot be set")
+        p = _table(f"points.{name}", SCHEMA["points"], pt, required=True)
+        sec = out["sections"].get(p["section"])
+        if sec is None:
+            raise CaseError(f"points.{name}.section: no section named {p['section']!r}")
+        if p["offset"] > sec["length"]:
+            raise CaseError(f"points.{name}.offset: {p['offset']} m is beyond the section's length {sec['length']} m")
+        out["points"][name] = p
+    for k in ARRAY_TABLES:
+        items = raw.get(k, [])
+        if not isinstance(items, list):
+            raise CaseError(f"{k}: must be an array of tables ([[{k}]])")
+        out[k] = [_table(f"{k}[{i}]", SCHEMA[k], it, required=True) for i, it in enumerate(items)]
+    _check_consistency(out)
+    return out
+
+
+def _check_consistency(c: dict) -> None:
+    collar_name, collar = list(c["sections"].items())[-1]
+    n_st = collar["elements"] - 1
+    masses = c["impactors"]["masses"]
+    if masses and len(masses) != n_st:
+        raise CaseError(f"impactors.masses: needs one mass per interior node of {collar_name} "
+                        f"({n_st}), got {len(masses)}")
+    sup = c["supports"]
+    da = c["operation"]["condition"] == "da"
+    if sup["lateral_pins"] is None:
+        sup["lateral_pins"] = ["A", "B"] if da else []
+    if sup["bit_axial_fixed"] is None:
+        sup["bit_axial_fixed"] = da
+    names = set(AUTO_POINTS) | set(c["points"])
+    refs = [("supports.lateral_pins", p) for p in sup["lateral_pins"]]
+    for p in c["cross_coupling"]["points"]:
+        if p not in c["sections"]:
+            refs.append(("cross_coupling.points", p))
+    refs += [("unbalance.point", c["unbalance"]["point"])]
+    refs += [(f"{k}[{i}].point", it["point"]) for k in ARRAY_TABLES for i, it in enumerate(c[k])]
+    for key, p in refs:
+        if p not in names:
+            raise CaseError(f"{key}: unknown point {p!r} (known: {', '.join(sorted(names))})")
+
+
+def node_of_points(c: dict) -> dict[str, int]:
+    """Node index of each named point of a resolved case dict."""
+    starts, node = {}, 0
+    for name, s in c["sections"].items():
+        starts[name] = node
+        node += s["elements"]
+    collar_name, collar = list(c["sections"].items())[-1]
+    a = starts[collar_name]
+    pts = {"O": 0, "A": a, "B": node, "D": a + round(collar["elements"] / 2)}
+    for name, p in c["points"].items():
+        s = c["sections"][p["section"]]
+        pts[name] = starts[p["section"]] + round(p["offset"] / (s["length"] / s["elements"]))
+    return pts
+
+
+def build(c: dict) -> Case:
+    """The `Case` pytree of a resolved case dict."""
+    f = lambda v: jnp.asarray(v, dtype=jnp.float64)  # noqa: E731
+    sections = tuple(
+        Section(**{k: f(v) for k, v in s.items() if k != "elements"}, elements=s["elements"], name=name)
+        for name, s in c["sections"].items()
+    )
+    collar = sections[-1]
+    imp = c["impactors"]
+    td = c["torsional_damper"]
+    op = c["operation"]
+    bit = c["bit"]
+    ub = c["unbalance"]
+    ub_mass = ub["mass"]
+    if ub_mass is None:
+        from .sections import area
+        ub_mass = float(collar.density * area(collar.outer_diameter, collar.inner_diameter) * collar.length)
+    return Case(
+        sections=sections,
+        impactors=Impactors(masses=jnp.asarray(imp["masses"], dtype=jnp.float64).reshape(-1),
+                            **{k: f(v) for k, v in imp.items() if k != "masses"}),
+        torsional_damper=TorsionalDamper(**{k: f(v) for k, v in td.items() if k != "enabled"},
+                                         enabled=td["enabled"]),
+        operation=Operation(rpm=f(op["rpm"]), wob=f(op["wob"]), condition=op["condition"]),
+        bit=Bit(static_torque=f(bit["static_torque"]), sliding_ratio=f(bit["sliding_ratio"]),
+                stribeck_lambda=f(bit["stribeck_lambda"]), model=bit["model"]),
+        cross_coupling=CrossCoupling(kxy=f(c["cross_coupling"]["kxy"]),
+                                     points=tuple(c["cross_coupling"]["points"])),
+        unbalance=Unbalance(eccentricity=f(ub["eccentricity"]), mass=f(ub_mass), point=ub["point"]),
+        lumped_masses=tuple(Lumped(mass=f(m["mass"]), polar_inertia=f(m["polar_inertia"]),
+                                   diametral_inertia=f(m["diametral_inertia"]), point=m["point"])
+                            for m in c["lumped_masses"]),
+        springs=tuple(Spring(k=f(s["k"]), kxy=f(s["kxy"]), c=f(s["c"]), point=s["point"]) for s in c["springs"]),
+        gravity=f(c["gravity"]),
+        points=tuple(sorted(node_of_points(c).items())),
+        lateral_pins=tuple(c["supports"]["lateral_pins"]),
+        bit_axial_fixed=c["supports"]["bit_axial_fixed"],
+        name=c["name"],
+    )
+
+
+def load_case_dict(source: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> dict:
+    """The resolved (complete, validated) dict of a case with ``KEY=VALUE`` overrides."""
+    raw = read_case_dict(source)
+    for o in overrides:
+        raw = apply_override(raw, o)
+    return resolve(raw)
+
+
+def load_case(source: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> Case:
+    """Load a built-in case by name, or a TOML file by path, as a `Case` pytree.
+
+    ```python
+    case = drilljax.load_case("rob", ["impactors.clearance=0.02"])
+    ```
+    """
+    return build(load_case_dict(source, overrides))
+
+
+def to_toml(c: dict) -> str:
+    """A resolved case dict as TOML text (the input of a reproducible run)."""
+    clean = {k: v for k, v in c.items() if v is not None}
+    clean = copy.deepcopy(clean)
+    for k in ("unbalance",):
+        clean[k] = {kk: vv for kk, vv in clean[k].items() if vv is not None}
+    return tomli_w.dumps(clean)

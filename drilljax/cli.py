@@ -1,0 +1,172 @@
+"""The `drilljax` command line: a thin layer over the library API."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from . import _config  # noqa: F401  (float64)
+
+
+class UsageError(Exception):
+    """Bad command-line input; reported in one line with exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2
+        raise UsageError(message)
+
+
+def _case_args(p):
+    p.add_argument("case", help="built-in case name (see `drilljax case list`) or path to a TOML file")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a case value, VALUE a TOML literal (repeatable)")
+
+
+def _positive_range(lo, hi, flag):
+    if not (lo >= 0 and hi > lo):
+        raise UsageError(f"{flag}: need 0 <= LO < HI, got {lo} {hi}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="drilljax", description="Drillstring lateral-torsional vibration with impact and torsional dampers.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    c = sub.add_parser("case", help="list or print cases")
+    csub = c.add_subparsers(dest="case_command", required=True, parser_class=_Parser)
+    csub.add_parser("list", help="list the built-in cases")
+    show = csub.add_parser("show", help="print a case, defaults filled in, as TOML")
+    _case_args(show)
+
+    m = sub.add_parser("modes", help="natural frequencies, mode shapes, stability and critical speeds")
+    _case_args(m)
+    m.add_argument("--rpm", type=float, help="spin speed (default: the case's operation.rpm)")
+    m.add_argument("--rpm-range", type=float, nargs=2, default=(0.0, 300.0), metavar=("LO", "HI"),
+                   help="range for critical speeds (default 0 300)")
+    m.add_argument("--count", type=int, default=20, help="number of modes to report (default 20)")
+    m.add_argument("--method", choices=("reduced", "full"), default="reduced")
+    m.add_argument("--json", action="store_true", help="print one JSON object")
+    m.add_argument("--shapes", action="store_true", help="include mode shapes")
+    m.add_argument("--plot", metavar="FILE", help="plot the critical-speed mode shape nearest --rpm")
+
+    cb = sub.add_parser("campbell", help="Campbell diagram over a speed range")
+    _case_args(cb)
+    cb.add_argument("--rpm-range", type=float, nargs=2, required=True, metavar=("LO", "HI"))
+    cb.add_argument("--points", type=int, default=41, help="number of speeds (default 41)")
+    cb.add_argument("--count", type=int, default=20, help="modes per speed (default 20)")
+    cb.add_argument("--json", action="store_true")
+    cb.add_argument("--plot", metavar="FILE")
+    return p
+
+
+def _load(args):
+    from .casefile import load_case
+
+    return load_case(args.case, args.overrides)
+
+
+def cmd_case(args):
+    from .casefile import builtin_cases, load_case_dict, read_case_dict, to_toml
+
+    if args.case_command == "list":
+        for name in builtin_cases():
+            print(f"{name:10s} {read_case_dict(name).get('description', '')}")
+    else:
+        sys.stdout.write(to_toml(load_case_dict(args.case, args.overrides)))
+
+
+def _point_depths(case):
+    import numpy as np
+
+    from .assembly import node_depths
+
+    z = np.asarray(node_depths(case))
+    return {name: float(z[i]) for name, i in case.points}
+
+
+def cmd_modes(args):
+    from .plots import mode_shapes
+    from .reports import modal_analysis
+
+    _positive_range(*args.rpm_range, "--rpm-range")
+    if args.count < 1:
+        raise UsageError(f"--count: must be at least 1, got {args.count}")
+    case = _load(args)
+    res = modal_analysis(case, args.rpm, args.count, shapes=args.shapes or bool(args.plot),
+                         rpm_range=tuple(args.rpm_range), method=args.method)
+    if args.plot:
+        lateral = [c for c in res["critical_speeds"] if c["whirl"] == "forward"]
+        if lateral:
+            near = min(lateral, key=lambda c: abs(c["rpm"] - res["rpm"]))
+            mode_shapes([near], _point_depths(case),
+                        f"{case.name}: mode shape at the critical speed {near['rpm']:.1f} rpm", args.plot)
+    if not args.shapes:
+        for e in res["critical_speeds"]:
+            e.pop("shape", None)
+    if args.json:
+        print(json.dumps(res))
+        return
+    print(f"case {res['case']} at {res['rpm']:g} rpm")
+    print(f"{'#':>3} {'f (Hz)':>10} {'re (1/s)':>10} {'im (rad/s)':>11} {'zeta':>8}  kind")
+    for i, e in enumerate(res["modes"]):
+        kind = e["kind"] + (f" {e['whirl']}" if e["whirl"] else "")
+        print(f"{i:3d} {e['frequency_hz']:10.4f} {e['eigenvalue'][0]:10.4f} {e['eigenvalue'][1]:11.4f} "
+              f"{e['damping_ratio']:8.4f}  {kind}" + ("  UNSTABLE" if e["eigenvalue"][0] > 0 else ""))
+    print(f"critical speeds in {args.rpm_range[0]:g}-{args.rpm_range[1]:g} rpm:")
+    for e in res["critical_speeds"]:
+        print(f"  {e['rpm']:9.2f} rpm  {e['kind']}" + (f" {e['whirl']}" if e["whirl"] else ""))
+
+
+def cmd_campbell(args):
+    import numpy as np
+
+    from .modal import KINDS, campbell
+    from .plots import campbell as plot_campbell
+    from .reports import critical_speeds_report
+
+    _positive_range(*args.rpm_range, "--rpm-range")
+    if args.points < 2 or args.count < 1:
+        raise UsageError("--points must be at least 2 and --count at least 1")
+    case = _load(args)
+    rpms = np.linspace(*args.rpm_range, args.points)
+    modes = campbell(case, rpms)
+    lam, valid = np.asarray(modes.eigenvalues), np.asarray(modes.valid)
+    kind, fwd = np.asarray(modes.kind_index), np.asarray(modes.forward)
+    n = args.count
+    freq = np.where(valid, lam.imag / (2 * np.pi), np.nan)[:, :n]
+    zeta = np.where(valid, -lam.real / np.abs(lam), np.nan)[:, :n]
+    whirl = np.where(kind == 0, np.where(fwd >= 0.5, 1, -1), 0)[:, :n]
+    crit = critical_speeds_report(case, *args.rpm_range)
+    if args.plot:
+        plot_campbell(rpms, freq, whirl, kind[:, :n], crit, args.plot, f"{case.name}: Campbell diagram")
+    if args.json:
+        nan_none = lambda a: [[None if np.isnan(x) else float(x) for x in row] for row in a]  # noqa: E731
+        print(json.dumps(dict(
+            case=case.name, rpm=rpms.tolist(), frequency_hz=nan_none(freq), damping_ratio=nan_none(zeta),
+            kind=[[KINDS[k] for k in row] for row in kind[:, :n]],
+            whirl=[[{1: "forward", -1: "backward", 0: None}[int(w)] for w in row] for row in whirl],
+            critical_speeds=crit,
+        )))
+        return
+    for e in crit:
+        print(f"{e['rpm']:9.2f} rpm  {e['kind']}" + (f" {e['whirl']}" if e["whirl"] else ""))
+
+
+COMMANDS = {"case": cmd_case, "modes": cmd_modes, "campbell": cmd_campbell}
+
+
+def main(argv=None) -> int:
+    from .casefile import CaseError
+
+    try:
+        args = build_parser().parse_args(argv)
+        COMMANDS[args.command](args)
+    except (CaseError, UsageError) as e:
+        print(f"drilljax: error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,267 @@
+r"""Modal analysis: natural frequencies, complex modes, Campbell diagram, critical speeds.
+
+Without spin and cross-coupling the constrained string separates exactly into
+four blocks: bending in the x–y plane, the identical x–z plane, torsion and axial.
+The undamped problem is solved per block (symmetric, distinct eigenvalues, so
+`jax.grad` of every frequency is well defined). The damped, gyroscopic,
+cross-coupled problem
+
+$$M\ddot q + (C + \Omega G)\dot q + (K + K_c) q = 0$$
+
+is projected on a basis of the lowest undamped modes of each block and solved as
+a first-order eigenproblem (`method="reduced"`, the default), or solved on all
+DOFs (`method="full"`).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Complex, Float
+
+from .assembly import NODE_DOFS, PHI, PSI_V, PSI_W, U, V, W, assemble, free_dofs
+from .case import Case
+
+RPM = 2.0 * jnp.pi / 60.0  # rad/s per rpm
+KINDS = ("lateral", "torsional", "axial")
+
+
+class Blocks(NamedTuple):
+    """Free-DOF index sets (NumPy, static) of the four uncoupled blocks."""
+
+    v: np.ndarray
+    w: np.ndarray
+    torsion: np.ndarray
+    axial: np.ndarray
+
+
+def blocks(case: Case) -> Blocks:
+    free = free_dofs(case)
+    local = free % NODE_DOFS
+    pick = lambda js: free[np.isin(local, js)]  # noqa: E731
+    return Blocks(v=pick([V, PSI_V]), w=pick([W, PSI_W]), torsion=pick([PHI]), axial=pick([U]))
+
+
+def _sub(A, idx_r, idx_c=None):
+    idx_c = idx_r if idx_c is None else idx_c
+    return A[np.ix_(idx_r, idx_c)]
+
+
+def generalized_eigh(K, M):
+    """Eigenpairs of ``K x = w^2 M x`` (symmetric K, positive-definite M), ascending,
+    eigenvectors mass-normalised (``X^T M X = I``)."""
+    L = jnp.linalg.cholesky(M)
+    Linv = jax.scipy.linalg.solve_triangular(L, jnp.eye(M.shape[0]), lower=True)
+    A = Linv @ K @ Linv.T
+    lam, Y = jnp.linalg.eigh(0.5 * (A + A.T))
+    return lam, Linv.T @ Y
+
+
+def _omega(lam):
+    return jnp.sqrt(jnp.maximum(lam, 0.0)) * jnp.sign(lam)
+
+
+@eqx.filter_jit
+def natural_frequencies(case: Case) -> dict[str, Float[Array, " n"]]:
+    """Undamped natural frequencies (rad/s) of the non-rotating string, per kind.
+
+    **Returns:** ``{"lateral": ..., "torsional": ..., "axial": ...}``, each ascending.
+    Each lateral frequency is a double root (the two bending planes). A negative
+    value flags an unstable (buckled) lateral mode: ``-sqrt(|w^2|)``.
+    """
+    mats = assemble(case)
+    b = blocks(case)
+    M, K = mats["mass"], mats["stiffness"]
+    out = {}
+    for kind, idx in (("lateral", b.v), ("torsional", b.torsion), ("axial", b.axial)):
+        lam, _ = generalized_eigh(_sub(K, idx), _sub(M, idx))
+        out[kind] = _omega(lam)
+    return out
+
+
+def synchronous_modes(case: Case, whirl: str = "forward"):
+    r"""Undamped synchronous-whirl eigenpairs of one bending plane.
+
+    For circular whirl at the spin speed $\Omega$ the gyroscopic term acts as a
+    mass: forward whirl solves $K x = \Omega^2 (M - G_{vw}) x$ and backward whirl
+    $K x = \Omega^2 (M + G_{vw}) x$, with $G_{vw}$ the plane-coupling block of the
+    gyroscopic matrix. Their roots are exactly where the undamped Campbell
+    diagram crosses the synchronous line.
+
+    **Returns:** ``(speeds, shapes)``: critical speeds (rad/s, ascending) and
+    mass-normalised shapes on the free DOFs of the x–y plane (``blocks(case).v``).
+    """
+    mats = assemble(case)
+    b = blocks(case)
+    M, K, G = mats["mass"], mats["stiffness"], mats["gyroscopic"]
+    sign = {"forward": -1.0, "backward": 1.0}[whirl]
+    lam, X = generalized_eigh(_sub(K, b.v), _sub(M, b.v) + sign * _sub(G, b.v, b.w))
+    return _omega(lam), X
+
+
+def critical_speeds_rad(case: Case) -> dict[str, Float[Array, " n"]]:
+    """Undamped critical speeds (rad/s): spin speeds equal to a natural frequency.
+
+    **Returns:** ``{"forward": ..., "backward": ..., "torsional": ..., "axial": ...}``,
+    each ascending; lateral ones from `synchronous_modes`. Torsional and axial
+    natural frequencies do not depend on spin: the top-drive speed resonates with
+    them when equal.
+    """
+    out, _ = _critical(case)
+    return out
+
+
+@eqx.filter_jit
+def _critical(case: Case):
+    """Critical speeds and the forward/backward synchronous shapes, in one compiled call."""
+    nf = natural_frequencies(case)
+    fw, bw = synchronous_modes(case, "forward"), synchronous_modes(case, "backward")
+    speeds = dict(forward=fw[0], backward=bw[0], torsional=nf["torsional"], axial=nf["axial"])
+    return speeds, dict(forward=fw[1], backward=bw[1])
+
+
+OVERDAMPED_RATIO = 0.999
+
+
+def _oscillatory(lam):
+    """Roots with positive frequency and damping ratio below `OVERDAMPED_RATIO`.
+
+    Overdamped roots come in near-double real pairs (the two bending planes) that
+    spin and round-off split into pairs with a tiny, meaningless imaginary part;
+    this threshold drops them.
+    """
+    return jnp.imag(lam) > jnp.sqrt(1.0 - OVERDAMPED_RATIO**2) * jnp.abs(lam)
+
+
+class Modes(eqx.Module):
+    """Complex modes of the damped, rotating system, ordered by frequency.
+
+    Of the ``2n`` roots, the ``n`` with the smallest positive imaginary part come
+    first (one per oscillatory mode); where overdamped roots (damping ratio of
+    at least `OVERDAMPED_RATIO`) exist the tail is padded with roots whose `valid`
+    flag is false.
+    """
+
+    eigenvalues: Complex[Array, " n"]  # rad/s, lambda = sigma + i omega_d
+    fractions: Float[Array, "n 3"]  # share of lateral, torsional, axial motion
+    forward: Float[Array, " n"]  # share of forward-whirl motion in the lateral part
+    shapes: Complex[Array, "n dof"]  # physical DOF amplitudes (all DOFs, constrained = 0)
+
+    @property
+    def frequency_hz(self):
+        return jnp.imag(self.eigenvalues) / (2 * jnp.pi)
+
+    @property
+    def damping_ratio(self):
+        return -jnp.real(self.eigenvalues) / jnp.abs(self.eigenvalues)
+
+    @property
+    def valid(self):
+        return _oscillatory(self.eigenvalues)
+
+    @property
+    def kind_index(self):
+        return jnp.argmax(self.fractions, axis=-1)
+
+
+def _basis(case: Case, mats, n_lateral: int, n_torsional: int, n_axial: int):
+    """Undamped block modes embedded in the free DOFs, and their group labels."""
+    b = blocks(case)
+    free = free_dofs(case)
+    pos = {int(d): i for i, d in enumerate(free)}
+    M, K = mats["mass"], mats["stiffness"]
+    cols, groups = [], []
+    for idx, n, g in ((b.v, n_lateral, 0), (b.w, n_lateral, 1), (b.torsion, n_torsional, 2), (b.axial, n_axial, 3)):
+        n = min(n, len(idx))
+        _, X = generalized_eigh(_sub(K, idx), _sub(M, idx))
+        rows = np.array([pos[int(d)] for d in idx])
+        cols.append(jnp.zeros((len(free), n)).at[rows].set(X[:, :n]))
+        groups += [g] * n
+    return jnp.concatenate(cols, axis=1), np.array(groups)
+
+
+def complex_modes(
+    case: Case,
+    rpm=None,
+    *,
+    method: str = "reduced",
+    n_lateral: int = 40,
+    n_torsional: int = 12,
+    n_axial: int = 8,
+) -> Modes:
+    """Complex eigenvalues and modes at spin `rpm` (default: the case's rpm).
+
+    **Arguments:**
+
+    - `method`: ``"reduced"`` projects on the lowest `n_lateral` bending modes per
+      plane plus `n_torsional` torsional and `n_axial` axial modes of the undamped
+      string; ``"full"`` solves on all free DOFs.
+
+    Gyroscopic coupling, mud damping, springs and cross-coupled stiffness are all
+    included. Works under `jit`, `vmap` and `grad` (of eigenvalues).
+    """
+    rpm = case.operation.rpm if rpm is None else rpm
+    return _complex_modes(case, jnp.asarray(rpm, dtype=float), method, n_lateral, n_torsional, n_axial)
+
+
+@eqx.filter_jit
+def _complex_modes(case, rpm, method, n_lateral, n_torsional, n_axial) -> Modes:
+    spin = rpm * RPM
+    mats = assemble(case)
+    free = free_dofs(case)
+    sub = lambda A: _sub(A, free)  # noqa: E731
+    M, K, G, C, Kc = (sub(mats[k]) for k in ("mass", "stiffness", "gyroscopic", "damping", "circulatory"))
+    b = blocks(case)
+    pos = {int(d): i for i, d in enumerate(free)}
+    grp = np.zeros(len(free), dtype=int)
+    for g, idx in enumerate((b.v, b.w, b.torsion, b.axial)):
+        grp[[pos[int(d)] for d in idx]] = g
+    if method == "reduced":
+        T, groups = _basis(case, mats, n_lateral, n_torsional, n_axial)
+        Mr = T.T @ M @ T
+        Kr, Dr = T.T @ (K + Kc) @ T, T.T @ (C + spin * G) @ T
+        Minv = jnp.linalg.inv(Mr)
+    elif method == "full":
+        T, groups = None, grp
+        Kr, Dr = K + Kc, C + spin * G
+        Minv = jnp.linalg.inv(M)
+    else:
+        raise ValueError(f"method: must be 'reduced' or 'full', got {method!r}")
+    n = Kr.shape[0]
+    A = jnp.block([[jnp.zeros((n, n)), jnp.eye(n)], [-Minv @ Kr, -Minv @ Dr]])
+    lam, Z = jnp.linalg.eig(A)
+    # Keep one of each conjugate pair, by frequency; overdamped (real) roots and
+    # the conjugates sort last and are marked by a non-positive frequency.
+    key = jnp.where(_oscillatory(lam), jnp.imag(lam), jnp.inf)
+    order = jnp.argsort(key)[:n]
+    lam, Q = lam[order], Z[:n, order].T  # (n, n_coords)
+    x = Q if T is None else Q @ T.T  # physical free-DOF amplitudes
+    if T is None:
+        e = jnp.abs(x) ** 2 * jnp.diag(M)[None, :]
+    else:
+        e = jnp.abs(Q) ** 2  # basis is mass-normalised per block
+    share = jnp.stack([e[:, groups == g].sum(-1) for g in range(4)], axis=-1)
+    frac = jnp.stack([share[:, 0] + share[:, 1], share[:, 2], share[:, 3]], axis=-1)
+    frac = frac / frac.sum(-1, keepdims=True)
+    xv, xw = x[:, b_pos(grp, 0)], x[:, b_pos(grp, 1)]
+    mv = jnp.diag(M)[b_pos(grp, 0)]
+    fwd = (jnp.abs(xv + 1j * xw) ** 2 * mv).sum(-1)
+    bwd = (jnp.abs(xv - 1j * xw) ** 2 * mv).sum(-1)
+    forward = fwd / jnp.maximum(fwd + bwd, 1e-300)
+    n_dof = NODE_DOFS * case.n_nodes
+    shapes = jnp.zeros((x.shape[0], n_dof), dtype=x.dtype).at[:, free].set(x)
+    return Modes(eigenvalues=lam, fractions=frac, forward=forward, shapes=shapes)
+
+
+def b_pos(grp: np.ndarray, g: int) -> np.ndarray:
+    return np.nonzero(grp == g)[0]
+
+
+def campbell(case: Case, rpms, **kwargs) -> Modes:
+    """Complex modes at each speed of `rpms` (vmapped): a batch of `Modes`."""
+    return jax.vmap(lambda r: complex_modes(case, r, **kwargs))(jnp.asarray(rpms, dtype=float))
+

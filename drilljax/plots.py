@@ -1,0 +1,84 @@
+"""Figures (matplotlib, Agg backend). Every function writes one file atomically."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def save(fig, path: str | Path) -> None:
+    """Save a figure via a temporary file in the same folder, so no half-written file remains."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=path.suffix or ".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def mode_shapes(entries: list[dict], points: dict[str, float], title: str, path) -> None:
+    """Lateral (and torsional) deflection against depth, like the paper's Figs 6 and 14.
+
+    `entries` are critical-speed or mode dicts carrying a ``shape``; `points` maps
+    named points to their depth (m).
+    """
+    fig, axes = plt.subplots(1, 2, figsize=(9, 6), sharey=True)
+    for e in entries:
+        label = f"{e.get('rpm', e.get('frequency_hz', 0) * 60):.1f} rpm {e['kind']}"
+        if e.get("whirl"):
+            label += f" ({e['whirl']})"
+        s = e["shape"]
+        axes[0].plot(s["lateral"], s["depth_m"], marker=".", label=label)
+        axes[1].plot(s["torsional"], s["depth_m"], marker=".", label=label)
+    for ax, xl in zip(axes, ("lateral deflection (normalised)", "torsion (normalised)")):
+        ax.set_xlabel(xl)
+        ax.axvline(0, color="0.6", lw=0.5)
+        for name, depth in points.items():
+            ax.axhline(depth, color="0.8", lw=0.5, ls="--")
+        ax.grid(alpha=0.3)
+    for name, depth in points.items():
+        axes[0].annotate(name, (axes[0].get_xlim()[0], depth), fontsize=8, va="bottom")
+    axes[0].set_ylabel("depth below top drive (m)")
+    axes[0].invert_yaxis()
+    axes[0].legend(fontsize=8, loc="lower left")
+    fig.suptitle(title)
+    save(fig, path)
+
+
+def campbell(rpms, freqs_hz, whirl, kinds, critical, path, title="Campbell diagram") -> None:
+    """Damped natural frequencies against spin speed, the synchronous line and critical speeds.
+
+    `freqs_hz`, `whirl` and `kinds` are ``(n_speeds, n_modes)``; whirl: +1 forward,
+    -1 backward, 0 not lateral.
+    """
+    rpms = np.asarray(rpms)
+    fig, ax = plt.subplots(figsize=(8, 6))
+    styles = {1: ("tab:red", "forward whirl"), -1: ("tab:blue", "backward whirl"), 0: ("tab:green", "torsional/axial")}
+    for code, (color, label) in styles.items():
+        mask = np.asarray(whirl) == code
+        r = np.broadcast_to(rpms[:, None], mask.shape)
+        ax.scatter(r[mask], np.asarray(freqs_hz)[mask], s=4, color=color, label=label)
+    fmax = max(rpms.max() / 60.0 * 1.5, 1e-3)
+    ax.plot(rpms, rpms / 60.0, "k--", lw=1, label="synchronous (1X)")
+    for c in critical:
+        ax.plot(c["rpm"], c["rpm"] / 60.0, "ko", mfc="none")
+    ax.set_ylim(0, fmax)
+    ax.set_xlim(rpms.min(), rpms.max())
+    ax.set_xlabel("top-drive speed (rpm)")
+    ax.set_ylabel("damped natural frequency (Hz)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, markerscale=3)
+    save(fig, path)

@@ -1,0 +1,108 @@
+"""Host-side reports of modal results: JSON-ready dicts of modes and critical speeds."""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from .assembly import NODE_DOFS, PHI, V, W, node_depths
+from .case import Case
+from .modal import KINDS, RPM, Modes, _critical, blocks, complex_modes
+
+
+def _normalise(a: np.ndarray) -> list[float]:
+    m = np.max(np.abs(a)) if a.size else 0.0
+    return (a / m if m > 0 else a).tolist()
+
+
+def _real_shape(z: np.ndarray) -> np.ndarray:
+    """Rotate a complex shape so its largest entry is real and take the real part."""
+    k = np.argmax(np.abs(z))
+    return np.real(z * np.exp(-1j * np.angle(z[k]))) if np.abs(z[k]) > 0 else np.zeros(len(z))
+
+
+def mode_shape(case: Case, x: np.ndarray, forward: bool = True) -> dict:
+    """Lateral deflection and torsion along the string of one complex mode shape.
+
+    The lateral shape is the dominant whirl component (``(v + i w) / 2`` forward,
+    ``(v - i w) / 2`` backward) rotated to be real; each part is scaled to a
+    maximum magnitude of 1.
+    """
+    x = np.asarray(x)
+    v, w, phi = x[V::NODE_DOFS], x[W::NODE_DOFS], x[PHI::NODE_DOFS]
+    lat = 0.5 * (v + 1j * w) if forward else 0.5 * (v - 1j * w)
+    return dict(
+        depth_m=np.asarray(node_depths(case)).tolist(),
+        lateral=_normalise(_real_shape(lat)),
+        torsional=_normalise(_real_shape(phi)),
+    )
+
+
+def modes_report(case: Case, modes: Modes, count: int, shapes: bool = False) -> list[dict]:
+    lam = np.asarray(modes.eigenvalues)
+    valid = np.asarray(modes.valid)
+    kinds = np.asarray(modes.kind_index)
+    fwd = np.asarray(modes.forward)
+    out = []
+    for i in np.nonzero(valid)[0][:count]:
+        kind = KINDS[kinds[i]]
+        whirl = ("forward" if fwd[i] >= 0.5 else "backward") if kind == "lateral" else None
+        entry = dict(
+            frequency_hz=float(lam[i].imag / (2 * np.pi)),
+            eigenvalue=[float(lam[i].real), float(lam[i].imag)],
+            damping_ratio=float(-lam[i].real / abs(lam[i])),
+            kind=kind,
+            whirl=whirl,
+        )
+        if shapes:
+            entry["shape"] = mode_shape(case, np.asarray(modes.shapes[i]), whirl != "backward")
+        out.append(entry)
+    return out
+
+
+def critical_speeds_report(case: Case, lo: float, hi: float, shapes: bool = False, critical=None) -> list[dict]:
+    """Critical speeds (rpm) in ``[lo, hi]``, ascending, with their undamped shapes.
+
+    `critical` is the result of `modal._critical` when already computed.
+    """
+    speeds, vectors = _critical(case) if critical is None else critical
+    cs = {k: np.asarray(v) / RPM for k, v in speeds.items()}
+    b = blocks(case)
+    out = []
+    for key, kind, whirl in (("forward", "lateral", "forward"), ("backward", "lateral", "backward"),
+                             ("torsional", "torsional", None), ("axial", "axial", None)):
+        sel = np.nonzero((cs[key] >= lo) & (cs[key] <= hi))[0]
+        if not len(sel):
+            continue
+        X = None
+        if shapes and kind == "lateral":
+            X = np.asarray(vectors[whirl])
+        for i in sel:
+            entry = dict(rpm=float(cs[key][i]), kind=kind, whirl=whirl)
+            if X is not None:
+                full = np.zeros(NODE_DOFS * case.n_nodes, dtype=complex)
+                full[b.v] = X[:, i]
+                full[b.w] = -1j * X[:, i] if whirl == "forward" else 1j * X[:, i]
+                entry["shape"] = mode_shape(case, full, whirl == "forward")
+            out.append(entry)
+    return sorted(out, key=lambda e: e["rpm"])
+
+
+def modal_analysis(case: Case, rpm=None, count: int = 20, shapes: bool = False,
+                   rpm_range=(0.0, 300.0), method: str = "reduced") -> dict:
+    """The `drilljax modes` result: modes at `rpm` and critical speeds in `rpm_range`."""
+    rpm = float(case.operation.rpm if rpm is None else rpm)
+    modes, critical = _analysis(case, jnp.asarray(rpm), method)
+    return dict(
+        case=case.name,
+        rpm=rpm,
+        modes=modes_report(case, modes, count, shapes),
+        critical_speeds=critical_speeds_report(case, *rpm_range, shapes=shapes, critical=critical),
+    )
+
+
+@eqx.filter_jit
+def _analysis(case, rpm, method):
+    """Complex modes and critical speeds in one compiled call (one trace of the assembly)."""
+    return complex_modes(case, rpm, method=method), _critical(case)

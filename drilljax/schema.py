@@ -1,0 +1,106 @@
+"""The case-file schema: every key, its type, unit, default, bounds and meaning.
+
+One table drives parsing, validation, the defaults and the generated key
+reference (`docs/case-reference.md`), so they cannot drift apart.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Key:
+    kind: str  # "float" | "int" | "str" | "bool" | "floats" | "strs" | "choice"
+    unit: str
+    doc: str
+    default: object = None
+    check: str | None = None  # "positive" | "nonnegative" | "fraction" | None
+    choices: tuple[str, ...] = ()
+
+
+SECTION = {
+    "length": Key("float", "m", "Length of the section.", None, "positive"),
+    "outer_diameter": Key("float", "m", "Outer diameter.", None, "positive"),
+    "inner_diameter": Key("float", "m", "Inner (bore) diameter, smaller than the outer.", None, "nonnegative"),
+    "elements": Key("int", "-", "Number of Timoshenko beam elements.", None, "positive"),
+    "density": Key("float", "kg/m^3", "Material density.", 8000.0, "positive"),
+    "youngs_modulus": Key("float", "Pa", "Young's modulus.", 2.1e11, "positive"),
+    "poisson_ratio": Key("float", "-", "Poisson's ratio (0 <= nu < 0.5).", 0.3, "poisson"),
+    "lateral_damping": Key("float", "N s/m^2", "Lateral viscous mud damping per unit length.", 0.0, "nonnegative"),
+    "torsional_damping": Key("float", "N m s/rad/m", "Torsional viscous mud damping per unit length.", 0.0, "nonnegative"),
+}
+
+SCHEMA: dict = {
+    "name": Key("str", "-", "Short name of the case.", "case"),
+    "description": Key("str", "-", "What the case represents.", ""),
+    "gravity": Key("float", "m/s^2", "Gravitational acceleration along the string (down-hole).", 9.81, "nonnegative"),
+    "operation": {
+        "condition": Key("choice", "-", "`rob`: rotating off bottom, string hanging from the top, collar free. "
+                         "`da`: drilling ahead, collar pinned laterally at A and B, bit on bottom.",
+                         "rob", choices=("rob", "da")),
+        "rpm": Key("float", "rev/min", "Top-drive speed (prescribed at the top node O).", 60.0, "nonnegative"),
+        "wob": Key("float", "N", "Weight on bit: compressive reaction at the bit (only in `da`).", 0.0, "nonnegative"),
+    },
+    "sections": SECTION,  # a table of named sections, top to bottom
+    "points": {  # a table of named points, each {section, offset}
+        "section": Key("str", "-", "Section in which the point lies."),
+        "offset": Key("float", "m", "Distance below the top of that section.", None, "nonnegative"),
+    },
+    "supports": {
+        "lateral_pins": Key("strs", "-", "Named points pinned laterally (y = z = 0). "
+                            "Default: none for `rob`, [\"A\", \"B\"] for `da`.", None),
+        "bit_axial_fixed": Key("bool", "-", "Bit held axially by the hole bottom. Default: true for `da`.", None),
+    },
+    "impactors": {
+        "masses": Key("floats", "kg", "One mass per interior collar node, top to bottom; [] for none.", []),
+        "clearance": Key("float", "m", "Radial clearance between impactor and housing.", 0.010, "positive"),
+        "friction": Key("float", "-", "Sliding friction coefficient impactor/housing (paper: 0.4).", 0.4, "nonnegative"),
+        "alpha": Key("float", "s/m", "Hunt-Crossley damping constant (steel 0.1-0.6).", 0.3, "nonnegative"),
+        "radius": Key("float", "m", "Radius R1 of the impactor's spherical contact face; the housing cup "
+                      "radius is R2 = R1 + clearance; J_I = m R1^2 / 2.", 0.05, "positive"),
+        "youngs_modulus": Key("float", "Pa", "Impactor Young's modulus (housing: the collar's).", 2.1e11, "positive"),
+        "poisson_ratio": Key("float", "-", "Impactor Poisson's ratio.", 0.3, "poisson"),
+    },
+    "torsional_damper": {
+        "enabled": Key("bool", "-", "Whether the torsional damper is fitted (its weight is always carried).", True),
+        "mass": Key("float", "kg", "Damper mass, carried by the collar base.", 226.0, "nonnegative"),
+        "inertia": Key("float", "kg m^2", "Damper polar moment of inertia J_A.", 0.4, "positive"),
+        "friction": Key("float", "-", "Friction coefficient mu_A between damper and collar base.", 0.002, "nonnegative"),
+        "damping": Key("float", "N m s/rad", "Mud damping c_M between damper and collar.", 2.0, "nonnegative"),
+        "friction_radius": Key("float", "m", "Mean radius at which mu_A acts: T_A = mu_A m_A g r_A.", 0.04, "positive"),
+    },
+    "bit": {
+        "model": Key("choice", "-", "Torque-on-bit law.", "coulomb", choices=("coulomb", "stribeck", "none")),
+        "static_torque": Key("float", "N m", "T_stt (Coulomb) or T_S0 (Stribeck).", 1000.0, "nonnegative"),
+        "sliding_ratio": Key("float", "-", "T_sld / T_stt for the Coulomb law (paper: 0.8).", 0.8, "fraction"),
+        "stribeck_lambda": Key("float", "s/rad", "Stribeck decay constant lambda in Eq. 22.", 0.02, "nonnegative"),
+    },
+    "cross_coupling": {
+        "kxy": Key("float", "N/m", "Cross-coupled stiffness [[0, kxy], [-kxy, 0]] at each node of `points`.", 0.0),
+        "points": Key("strs", "-", "Named points, or section names (every node of the section), where the "
+                      "cross-coupled stiffness acts. Default: every collar node, the bit included.",
+                      ["drill_collar"]),
+    },
+    "unbalance": {
+        "eccentricity": Key("float", "m", "Mass eccentricity e of the collar (paper: 1-8 mm).", 0.002, "nonnegative"),
+        "mass": Key("float", "kg", "Eccentric rotating mass m_D; default: the collar's own mass.", None, "nonnegative"),
+        "point": Key("str", "-", "Named point where the unbalance force acts.", "D"),
+    },
+    "lumped_masses": {  # an array of tables
+        "point": Key("str", "-", "Named point of attachment."),
+        "mass": Key("float", "kg", "Mass.", None, "nonnegative"),
+        "polar_inertia": Key("float", "kg m^2", "Polar moment of inertia.", 0.0, "nonnegative"),
+        "diametral_inertia": Key("float", "kg m^2", "Diametral moment of inertia.", 0.0, "nonnegative"),
+    },
+    "springs": {  # an array of tables
+        "point": Key("str", "-", "Named point of attachment."),
+        "k": Key("float", "N/m", "Direct lateral stiffness to ground.", 0.0, "nonnegative"),
+        "kxy": Key("float", "N/m", "Cross-coupled stiffness [[0, kxy], [-kxy, 0]].", 0.0),
+        "c": Key("float", "N s/m", "Direct lateral damping to ground.", 0.0, "nonnegative"),
+    },
+}
+
+# Tables whose entries are user-named (sections, points) or listed (arrays of tables).
+NAMED_TABLES = ("sections", "points")
+ARRAY_TABLES = ("lumped_masses", "springs")
