@@ -32,7 +32,12 @@ class Section(eqx.Module):
 
 
 class Impactors(eqx.Module):
-    """Free impact masses inside the collar, one per interior collar node."""
+    """Free impact masses inside the collar, one per interior collar node.
+
+    With ``enabled = False`` the impactors are not simulated but their weight is
+    still carried by the string (the paper's comparisons keep it, so that the
+    critical speed does not shift); ``masses = []`` removes them altogether.
+    """
 
     masses: Float[Array, " n"]  # kg, top to bottom; empty = no impactors
     clearance: Scalar  # m, radial gap between impactor and housing
@@ -41,6 +46,7 @@ class Impactors(eqx.Module):
     radius: Scalar  # m, R1 of the impactor's spherical contact face; housing R2 = R1 + clearance
     youngs_modulus: Scalar  # Pa, impactor material
     poisson_ratio: Scalar  # -, impactor material
+    enabled: bool = eqx.field(static=True)
 
 
 class TorsionalDamper(eqx.Module):
@@ -105,6 +111,32 @@ class Spring(eqx.Module):
     point: str = eqx.field(static=True)
 
 
+class Simulation(eqx.Module):
+    """Time-integration settings (all static: they fix shapes or the program)."""
+
+    duration: float = eqx.field(static=True)  # s
+    window: float = eqx.field(static=True)  # s
+    save_rate: float = eqx.field(static=True)  # Hz
+    rtol: float = eqx.field(static=True)
+    atol: float = eqx.field(static=True)
+    max_steps: int = eqx.field(static=True)
+    solver: str = eqx.field(static=True)
+    start: str = eqx.field(static=True)
+    lateral_modes: int = eqx.field(static=True)
+    torsional_modes: int = eqx.field(static=True)
+    stick_threshold: float = eqx.field(static=True)
+    overspeed_threshold: float = eqx.field(static=True)
+
+
+class Smoothing(eqx.Module):
+    """Widths of the smoothed non-smooth laws; results converge as they shrink."""
+
+    gap: Scalar  # m
+    sliding_speed: Scalar  # m/s
+    angular_speed: Scalar  # rad/s
+    coulomb_decay: Scalar  # rad/s
+
+
 class Case(eqx.Module):
     """A complete drillstring case. See `docs/case-reference.md` for every key."""
 
@@ -117,6 +149,8 @@ class Case(eqx.Module):
     unbalance: Unbalance
     lumped_masses: tuple[Lumped, ...]
     springs: tuple[Spring, ...]
+    simulation: Simulation
+    smoothing: Smoothing
     gravity: Scalar  # m/s^2
     # Named points: (name, node index). Resolved when the case is built, so a
     # sweep over lengths keeps each point on the node it started on.

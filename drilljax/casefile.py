@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import tomli_w
 
 from .case import (
-    Bit, Case, CrossCoupling, Impactors, Lumped, Operation, Section, Spring,
+    Bit, Case, CrossCoupling, Impactors, Lumped, Operation, Section, Simulation, Smoothing, Spring,
     TorsionalDamper, Unbalance,
 )
 from .schema import ARRAY_TABLES, NAMED_TABLES, SCHEMA, SECTION, Key
@@ -165,7 +165,8 @@ def resolve(raw: dict) -> dict:
     out: dict = {}
     for k in ("name", "description", "gravity"):
         out[k] = _value(k, SCHEMA[k], raw[k]) if k in raw else SCHEMA[k].default
-    for k in ("operation", "impactors", "torsional_damper", "bit", "cross_coupling", "unbalance", "supports"):
+    for k in ("operation", "impactors", "torsional_damper", "bit", "cross_coupling", "unbalance", "supports",
+              "simulation", "smoothing"):
         out[k] = _table(k, SCHEMA[k], raw.get(k, {}))
     sections = raw.get("sections")
     if not isinstance(sections, dict) or not sections:
@@ -204,6 +205,9 @@ def _check_consistency(c: dict) -> None:
     if masses and len(masses) != n_st:
         raise CaseError(f"impactors.masses: needs one mass per interior node of {collar_name} "
                         f"({n_st}), got {len(masses)}")
+    sim = c["simulation"]
+    if sim["window"] > sim["duration"]:
+        raise CaseError(f"simulation.window: {sim['window']} s is longer than simulation.duration {sim['duration']} s")
     sup = c["supports"]
     da = c["operation"]["condition"] == "da"
     if sup["lateral_pins"] is None:
@@ -257,7 +261,8 @@ def build(c: dict) -> Case:
     return Case(
         sections=sections,
         impactors=Impactors(masses=jnp.asarray(imp["masses"], dtype=jnp.float64).reshape(-1),
-                            **{k: f(v) for k, v in imp.items() if k != "masses"}),
+                            **{k: f(v) for k, v in imp.items() if k not in ("masses", "enabled")},
+                            enabled=imp["enabled"]),
         torsional_damper=TorsionalDamper(**{k: f(v) for k, v in td.items() if k != "enabled"},
                                          enabled=td["enabled"]),
         operation=Operation(rpm=f(op["rpm"]), wob=f(op["wob"]), condition=op["condition"]),
@@ -270,6 +275,8 @@ def build(c: dict) -> Case:
                                    diametral_inertia=f(m["diametral_inertia"]), point=m["point"])
                             for m in c["lumped_masses"]),
         springs=tuple(Spring(k=f(s["k"]), kxy=f(s["kxy"]), c=f(s["c"]), point=s["point"]) for s in c["springs"]),
+        simulation=Simulation(**c["simulation"]),
+        smoothing=Smoothing(**{k: f(v) for k, v in c["smoothing"].items()}),
         gravity=f(c["gravity"]),
         points=tuple(sorted(node_of_points(c).items())),
         lateral_pins=tuple(c["supports"]["lateral_pins"]),

@@ -57,6 +57,18 @@ def build_parser() -> argparse.ArgumentParser:
     cb.add_argument("--count", type=int, default=20, help="modes per speed (default 20)")
     cb.add_argument("--json", action="store_true")
     cb.add_argument("--plot", metavar="FILE")
+    s = sub.add_parser("simulate", help="nonlinear time simulation (impactors, bit torque, torsional damper)")
+    _case_args(s)
+    s.add_argument("--duration", type=float, help="simulated time in s (default: simulation.duration)")
+    s.add_argument("--out", metavar="DIR", help="write result.nc, summary.json and case.toml to DIR")
+    s.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    s.add_argument("--plot", action="store_true", help="with --out: also write time-series figures")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    r = sub.add_parser("reproduce", help="run the paper's cases and write figures and a comparison table")
+    r.add_argument("--out", metavar="DIR", default="drilljax-reproduce", help="output folder (default drilljax-reproduce)")
+    r.add_argument("--quick", action="store_true", help="short runs (3 s) for a fast check of the whole pipeline")
+    r.add_argument("--json", action="store_true", help="print the comparison table as JSON")
     return p
 
 
@@ -153,11 +165,59 @@ def cmd_campbell(args):
         print(f"{e['rpm']:9.2f} rpm  {e['kind']}" + (f" {e['whirl']}" if e["whirl"] else ""))
 
 
-COMMANDS = {"case": cmd_case, "modes": cmd_modes, "campbell": cmd_campbell}
+def cmd_simulate(args):
+    from pathlib import Path
+
+    from .casefile import build, load_case_dict, to_toml
+    from .metrics import summary
+    from .simulate import check, simulate
+
+    if args.duration is not None and not args.duration > 0:
+        raise UsageError(f"--duration: must be positive, got {args.duration}")
+    if args.plot and not args.out:
+        raise UsageError("--plot needs --out DIR")
+    resolved = load_case_dict(args.case, args.overrides)
+    if args.duration is not None:
+        resolved["simulation"]["duration"] = args.duration
+        resolved["simulation"]["window"] = min(resolved["simulation"]["window"], args.duration)
+    case = build(resolved)
+    result = check(simulate(case, progress=not (args.no_progress or args.json)))
+    summ = summary(case, result)
+    if args.out:
+        from .plots import simulation_overview
+        from .results import save_dataset, to_dataset, write_atomic
+
+        out = Path(args.out)
+        toml_text = to_toml(resolved)
+        save_dataset(to_dataset(case, result, toml_text, summ), out / "result.nc")
+        write_atomic(out / "summary.json", lambda p: Path(p).write_text(json.dumps(summ, indent=2)))
+        write_atomic(out / "case.toml", lambda p: Path(p).write_text(toml_text))
+        if args.plot:
+            simulation_overview(case, result, out / "overview.png")
+    if args.json:
+        print(json.dumps(summ))
+        return
+    amp = ", ".join(f"{p} {a:.2f} mm" for p, a in summ["amplitude_mm"].items())
+    b = summ["bit_rpm"]
+    print(f"{case.name}: whirl amplitude {amp}; bit {b['min']:.1f}-{b['max']:.1f} rpm (mean {b['mean']:.1f}); "
+          f"stick-slip {'yes' if summ['stick_slip'] else 'no'}; {summ['impacts']} impacts; {summ['steps']} steps")
+
+
+def cmd_reproduce(args):
+    from .reproduce import reproduce
+
+    table = reproduce(args.out, quick=args.quick, progress=not args.json)
+    if args.json:
+        print(json.dumps(table))
+
+
+COMMANDS = {"case": cmd_case, "modes": cmd_modes, "campbell": cmd_campbell, "simulate": cmd_simulate,
+            "reproduce": cmd_reproduce}
 
 
 def main(argv=None) -> int:
     from .casefile import CaseError
+    from .simulate import SimulationError
 
     try:
         args = build_parser().parse_args(argv)
@@ -165,6 +225,9 @@ def main(argv=None) -> int:
     except (CaseError, UsageError) as e:
         print(f"drilljax: error: {e}", file=sys.stderr)
         return 2
+    except SimulationError as e:
+        print(f"drilljax: simulation failed: {e}", file=sys.stderr)
+        return 1
     return 0
 
 

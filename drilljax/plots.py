@@ -82,3 +82,33 @@ def campbell(rpms, freqs_hz, whirl, kinds, critical, path, title="Campbell diagr
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, markerscale=3)
     save(fig, path)
+
+
+def simulation_overview(case, result, path) -> None:
+    """Bit speed, lateral displacement and velocity at B, C, D, contact state: one page."""
+    from .metrics import point_rows
+
+    t = np.asarray(result.ts)
+    out = {k: np.asarray(v) for k, v in result.outputs.items()}
+    rows = point_rows(case, result)
+    fig, ax = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    ax[0].plot(t, out["bit_speed"] * 30 / np.pi, lw=0.7, label="bit")
+    if case.torsional_damper.enabled:
+        ax[0].plot(t, out["damper_speed"] * 30 / np.pi, lw=0.7, label="torsional damper")
+    ax[0].axhline(float(case.operation.rpm), color="k", ls="--", lw=0.7, label="top drive")
+    ax[0].set_ylabel("speed (rpm)")
+    for p, i in rows.items():
+        ax[1].plot(t, out["lateral"][:, i, 0] * 1e3, lw=0.7, label=f"{p} (y)")
+        ax[2].plot(t, out["lateral_velocity"][:, i, 0] * 1e3, lw=0.7, label=f"{p} (y)")
+    ax[1].set_ylabel("displacement (mm)")
+    ax[2].set_ylabel("velocity (mm/s)")
+    if out["contact"].shape[1]:
+        ax[3].plot(t, out["contact"].sum(1), lw=0.7)
+    ax[3].set_ylabel("impactors in contact")
+    ax[3].set_xlabel("time (s)")
+    for a in ax:
+        a.grid(alpha=0.3)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=7, loc="upper right")
+    fig.suptitle(f"{case.name}: {float(case.operation.rpm):g} rpm")
+    save(fig, path)

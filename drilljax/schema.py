@@ -53,6 +53,7 @@ SCHEMA: dict = {
         "bit_axial_fixed": Key("bool", "-", "Bit held axially by the hole bottom. Default: true for `da`.", None),
     },
     "impactors": {
+        "enabled": Key("bool", "-", "Whether the impactors are simulated (their weight is always carried).", True),
         "masses": Key("floats", "kg", "One mass per interior collar node, top to bottom; [] for none.", []),
         "clearance": Key("float", "m", "Radial clearance between impactor and housing.", 0.010, "positive"),
         "friction": Key("float", "-", "Sliding friction coefficient impactor/housing (paper: 0.4).", 0.4, "nonnegative"),
@@ -67,7 +68,7 @@ SCHEMA: dict = {
         "mass": Key("float", "kg", "Damper mass, carried by the collar base.", 226.0, "nonnegative"),
         "inertia": Key("float", "kg m^2", "Damper polar moment of inertia J_A.", 0.4, "positive"),
         "friction": Key("float", "-", "Friction coefficient mu_A between damper and collar base.", 0.002, "nonnegative"),
-        "damping": Key("float", "N m s/rad", "Mud damping c_M between damper and collar.", 2.0, "nonnegative"),
+        "damping": Key("float", "N m s/rad", "Mud damping c_M between damper and collar.", 8.0, "nonnegative"),
         "friction_radius": Key("float", "m", "Mean radius at which mu_A acts: T_A = mu_A m_A g r_A.", 0.04, "positive"),
     },
     "bit": {
@@ -86,6 +87,30 @@ SCHEMA: dict = {
         "eccentricity": Key("float", "m", "Mass eccentricity e of the collar (paper: 1-8 mm).", 0.002, "nonnegative"),
         "mass": Key("float", "kg", "Eccentric rotating mass m_D; default: the collar's own mass.", None, "nonnegative"),
         "point": Key("str", "-", "Named point where the unbalance force acts.", "D"),
+    },
+    "simulation": {
+        "duration": Key("float", "s", "Simulated time.", 10.0, "positive"),
+        "window": Key("float", "s", "Final window over which summary metrics are taken.", 2.0, "positive"),
+        "save_rate": Key("float", "Hz", "Output samples per second.", 1000.0, "positive"),
+        "rtol": Key("float", "-", "Relative tolerance of the adaptive step controller.", 1e-6, "positive"),
+        "atol": Key("float", "-", "Absolute tolerance (on modal coordinates, m and m/s).", 1e-9, "positive"),
+        "max_steps": Key("int", "-", "Step budget; a solve that exhausts it fails with a result code.", 2_000_000, "positive"),
+        "solver": Key("choice", "-", "Runge-Kutta scheme (diffrax).", "tsit5", choices=("tsit5", "dopri5", "dopri8", "bosh3")),
+        "start": Key("choice", "-", "`rest`: the string and bit start at rest while the top drive turns at "
+                      "`operation.rpm` (spud-in; the bit starts stuck). `rotating`: steady rotation at that "
+                      "speed, wound up by the mean mud drag and sliding bit torque.", "rest",
+                      choices=("rest", "rotating")),
+        "lateral_modes": Key("int", "-", "Bending modes kept per plane in the reduced model.", 24, "positive"),
+        "torsional_modes": Key("int", "-", "Torsional modes kept in the reduced model.", 8, "positive"),
+        "stick_threshold": Key("float", "-", "Stick-slip if the bit speed falls below this fraction of the "
+                               "top-drive speed in the final window...", 0.1, "nonnegative"),
+        "overspeed_threshold": Key("float", "-", "...or rises above this multiple of it.", 1.5, "positive"),
+    },
+    "smoothing": {
+        "gap": Key("float", "m", "Width of the smoothed contact onset max(delta, 0).", 1e-6, "positive"),
+        "sliding_speed": Key("float", "m/s", "Width of the smoothed sign of impactor/housing sliding.", 1e-2, "positive"),
+        "angular_speed": Key("float", "rad/s", "Width of the smoothed sign at the bit and the damper support.", 1e-2, "positive"),
+        "coulomb_decay": Key("float", "rad/s", "Bit speed over which the Coulomb torque falls from T_stt to T_sld.", 0.5, "positive"),
     },
     "lumped_masses": {  # an array of tables
         "point": Key("str", "-", "Named point of attachment."),

@@ -1,0 +1,247 @@
+r"""The coupled lateral–torsional vector field with impactors and a torsional damper.
+
+State (`State`): modal coordinates of the string and their rates, the planar
+motion of every impactor (absolute lateral position and velocity, absolute spin),
+the absolute speed of the torsional damper, and the energy dissipated so far.
+Lateral motion is in the fixed (inertial) frame; the twist is measured from the
+rigid rotation $\Omega t$ of the top drive, so angles stay small and precise.
+
+Forces (paper Eqs 2–24): Hunt–Crossley impacts with sliding friction between each
+impactor and its collar station (`drilljax.contact`), the collar's mass
+unbalance at its own rotation angle (Eqs 11–12), torque on bit (Coulomb or
+Stribeck, `drilljax.bit`), the torsional damper on the collar base (Eq. 23),
+cross-coupled stiffness, mud damping and the gyroscopic coupling at the spin
+speed (`drilljax.reduced`).
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from .assembly import collar_stations
+from .bit import bit_torque, damper_coupling_torque
+from .case import Case
+from .contact import contact_stiffness, impact_forces
+from .reduced import ReducedModel, reduce
+
+RPM = 2.0 * np.pi / 60.0
+
+
+class State(eqx.Module):
+    q: Float[Array, " n"]  # modal coordinates [q_v, q_w, q_t]
+    qd: Float[Array, " n"]
+    imp_pos: Float[Array, "ni 2"]  # m, absolute (y, z) of each impactor centre
+    imp_vel: Float[Array, "ni 2"]  # m/s
+    imp_spin: Float[Array, " ni"]  # rad/s, absolute
+    damper_speed: Float[Array, ""]  # rad/s, absolute
+    dissipated: Float[Array, ""]  # J, energy dissipated by mud, contacts, friction and the damper
+
+
+class Forces(eqx.Module):
+    """Everything the vector field computes at one state (also used for outputs)."""
+
+    station_pos: Array  # (ns, 2) collar lateral position at each station
+    station_vel: Array
+    station_speed: Array  # (ns,) absolute collar rotation speed
+    rel_pos: Array  # (ns, 2) impactor relative to collar
+    contact: dict
+    bit_speed: Array
+    bit_torque: Array
+    damper_torque: Array  # torque of the damper on the collar base
+    unbalance: Array  # (2,)
+
+
+class VectorField(eqx.Module):
+    """``d(State)/dt`` for one case; a pure function of its fields."""
+
+    model: ReducedModel
+    spin: Float[Array, ""]  # rad/s
+    imp_mass: Float[Array, " ni"]
+    imp_inertia: Float[Array, " ni"]
+    clearance: Float[Array, ""]
+    k_contact: Float[Array, ""]
+    alpha: Float[Array, ""]
+    friction: Float[Array, ""]
+    r_impactor: Float[Array, ""]
+    r_housing: Float[Array, ""]
+    damper_inertia: Float[Array, ""]
+    damper_damping: Float[Array, ""]
+    damper_friction_torque: Float[Array, ""]
+    bit_static: Float[Array, ""]
+    bit_ratio: Float[Array, ""]
+    bit_lambda: Float[Array, ""]
+    unbalance_me: Float[Array, ""]  # kg m
+    gap_width: Float[Array, ""]
+    sliding_width: Float[Array, ""]
+    angular_width: Float[Array, ""]
+    coulomb_decay: Float[Array, ""]
+    n_lat: int = eqx.field(static=True)
+    n_tor: int = eqx.field(static=True)
+    station_rows: np.ndarray = eqx.field(static=True, converter=lambda a: tuple(np.asarray(a).tolist()))
+    bit_row: int = eqx.field(static=True)
+    unbalance_row: int = eqx.field(static=True)
+    bit_model: str = eqx.field(static=True)
+    damper_enabled: bool = eqx.field(static=True)
+
+    @property
+    def n_imp(self) -> int:
+        return int(self.imp_mass.shape[0])
+
+    def string_motion(self, y: State):
+        """Lateral displacement/velocity (rows, 2) and twist/twist rate (rows,) at the model's nodes."""
+        nl = self.n_lat
+        L, T = self.model.lat_rows, self.model.tor_rows
+        pos = jnp.stack([L @ y.q[:nl], L @ y.q[nl:2 * nl]], axis=-1)
+        vel = jnp.stack([L @ y.qd[:nl], L @ y.qd[nl:2 * nl]], axis=-1)
+        return pos, vel, T @ y.q[2 * nl:], T @ y.qd[2 * nl:]
+
+    def forces(self, t, y: State) -> Forces:
+        pos, vel, twist, twist_rate = self.string_motion(y)
+        rows = np.asarray(self.station_rows, dtype=int)
+        st_pos, st_vel = pos[rows], vel[rows]
+        st_speed = self.spin + twist_rate[rows]
+        rel_pos = y.imp_pos - st_pos
+        c = impact_forces(
+            rel_pos, y.imp_vel - st_vel, st_speed, y.imp_spin, self.clearance, self.k_contact,
+            self.alpha, self.friction, self.r_impactor, self.r_housing,
+            gap_width=self.gap_width, speed_width=self.sliding_width,
+        )
+        bit_speed = self.spin + twist_rate[self.bit_row]
+        tob = bit_torque(self.bit_model, bit_speed, self.bit_static, self.bit_ratio, self.bit_lambda,
+                         speed_width=self.angular_width, decay_speed=self.coulomb_decay)
+        if self.damper_enabled:
+            damper = damper_coupling_torque(y.damper_speed - bit_speed, self.damper_damping,
+                                            self.damper_friction_torque, speed_width=self.angular_width)
+        else:
+            damper = jnp.zeros(())
+        angle = self.spin * t + twist[self.unbalance_row]
+        w = self.spin + twist_rate[self.unbalance_row]
+        unb = self.unbalance_me * w**2 * jnp.stack([jnp.cos(angle), jnp.sin(angle)])
+        return Forces(st_pos, st_vel, st_speed, rel_pos, c, bit_speed, tob, damper, unb)
+
+    def __call__(self, t, y: State, args=None) -> State:
+        m, nl = self.model, self.n_lat
+        f = self.forces(t, y)
+        rows = np.asarray(self.station_rows, dtype=int)
+        n_rows = m.lat_rows.shape[0]
+        # Lateral and torsional loads at the model's nodes.
+        F = jnp.zeros((n_rows, 2)).at[rows].add(f.contact["force_on_collar"])
+        F = F.at[self.unbalance_row].add(f.unbalance)
+        T = jnp.zeros(n_rows).at[rows].add(f.contact["torque_on_collar"])
+        T = T.at[self.bit_row].add(f.bit_torque + f.damper_torque)
+        qv, qw, qt = y.q[:nl], y.q[nl:2 * nl], y.q[2 * nl:]
+        dv, dw, dt_ = y.qd[:nl], y.qd[nl:2 * nl], y.qd[2 * nl:]
+        av = -m.lam_lat * qv - m.c_lat @ dv - self.spin * (m.gyro @ dw) - m.kc @ qw + m.lat_rows.T @ F[:, 0]
+        aw = -m.lam_lat * qw - m.c_lat @ dw + self.spin * (m.gyro @ dv) + m.kc @ qv + m.lat_rows.T @ F[:, 1]
+        at = -m.lam_tor * qt - m.c_tor @ dt_ + self.spin * m.f0_per_spin + m.tor_rows.T @ T
+        # Power dissipated: relative mud damping, the non-conservative part of the
+        # contact forces (elastic part excluded), damper coupling.
+        el = self.elastic_force(f)
+        p_contact = (jnp.sum((f.contact["force_on_collar"] - el) * f.station_vel)
+                     + jnp.sum((f.contact["force_on_impactor"] + el) * y.imp_vel)
+                     + jnp.sum(f.contact["torque_on_collar"] * f.station_speed)
+                     + jnp.sum(f.contact["torque_on_impactor"] * y.imp_spin))
+        p_mud = dv @ m.c_lat @ dv + dw @ m.c_lat @ dw + dt_ @ m.c_tor @ dt_
+        p_damper = f.damper_torque * (y.damper_speed - f.bit_speed)
+        dissipation = p_mud - p_contact + p_damper
+        acc_imp = f.contact["force_on_impactor"] / self.imp_mass[:, None]
+        spin_imp = f.contact["torque_on_impactor"] / self.imp_inertia
+        dmp = -f.damper_torque / self.damper_inertia if self.damper_enabled else jnp.zeros(())
+        return State(
+            q=y.qd, qd=jnp.concatenate([av, aw, at]), imp_pos=y.imp_vel, imp_vel=acc_imp,
+            imp_spin=spin_imp, damper_speed=dmp, dissipated=dissipation,
+        )
+
+    def elastic_force(self, f: Forces):
+        """The conservative Hertz part k delta^1.5 n of the contact force on the collar."""
+        r = jnp.sqrt(jnp.sum(f.rel_pos**2, -1, keepdims=True) + 1e-300)
+        return self.k_contact * f.contact["penetration"][:, None] ** 1.5 * f.rel_pos / r
+
+    def energy(self, y: State):
+        """Mechanical energy (J) relative to the rigidly rotating string: modal kinetic and
+        strain energy, impactor and damper kinetic energy, Hertz contact potential."""
+        lam = jnp.concatenate([self.model.lam_lat, self.model.lam_lat, self.model.lam_tor])
+        f = self.forces(0.0, y)
+        delta = f.contact["penetration"]
+        return (0.5 * jnp.sum(y.qd**2) + 0.5 * jnp.sum(lam * y.q**2)
+                + 0.5 * jnp.sum(self.imp_mass * jnp.sum(y.imp_vel**2, -1))
+                + 0.5 * jnp.sum(self.imp_inertia * y.imp_spin**2)
+                + 0.5 * self.damper_inertia * y.damper_speed**2 * self.damper_enabled
+                + 0.4 * self.k_contact * jnp.sum(delta**2.5))
+
+
+def build_vector_field(case: Case) -> VectorField:
+    """The `VectorField` of a case: reduced model plus force-law parameters."""
+    sim, sm = case.simulation, case.smoothing
+    model = reduce(case, sim.lateral_modes, sim.torsional_modes)
+    imp, td, collar = case.impactors, case.torsional_damper, case.collar
+    stations = collar_stations(case)
+    masses = imp.masses if imp.enabled else imp.masses[:0]
+    n_imp = masses.shape[0]
+    r2 = imp.radius + imp.clearance
+    k = contact_stiffness(imp.radius, r2, imp.youngs_modulus, imp.poisson_ratio,
+                          collar.youngs_modulus, collar.poisson_ratio)
+    return VectorField(
+        model=model,
+        spin=case.spin,
+        imp_mass=masses,
+        imp_inertia=0.5 * masses * imp.radius**2,
+        clearance=imp.clearance,
+        k_contact=k,
+        alpha=imp.alpha,
+        friction=imp.friction,
+        r_impactor=imp.radius,
+        r_housing=r2,
+        damper_inertia=td.inertia,
+        damper_damping=td.damping,
+        damper_friction_torque=td.friction * td.mass * case.gravity * td.friction_radius,
+        bit_static=case.bit.static_torque,
+        bit_ratio=case.bit.sliding_ratio,
+        bit_lambda=case.bit.stribeck_lambda,
+        unbalance_me=case.unbalance.mass * case.unbalance.eccentricity,
+        gap_width=sm.gap,
+        sliding_width=sm.sliding_speed,
+        angular_width=sm.angular_speed,
+        coulomb_decay=sm.coulomb_decay,
+        n_lat=int(model.lam_lat.shape[0]),
+        n_tor=int(model.lam_tor.shape[0]),
+        station_rows=model.rows(stations.tolist()[:n_imp]) if n_imp else np.zeros(0, int),
+        bit_row=int(model.rows([case.node("B")])[0]),
+        unbalance_row=int(model.rows([case.node(case.unbalance.point)])[0]),
+        bit_model=case.bit.model,
+        damper_enabled=case.torsional_damper.enabled,
+    )
+
+
+def initial_state(vf: VectorField, start: str = "rest") -> State:
+    """The state at t = 0, no lateral deflection, impactors concentric and at rest laterally.
+
+    - ``"rest"``: the whole string, bit, impactors and damper at rest while the top
+      drive already turns at the spin speed (twist rate ``-spin`` at every node,
+      zero twist): the bit starts stuck, as when rotation starts on bottom.
+    - ``"rotating"``: steady rigid rotation at the spin speed, wound up by the
+      mud drag and the sliding bit torque at that speed; impactors and damper
+      turn with the collar.
+    """
+    m, nl = vf.model, vf.n_lat
+    ni = vf.n_imp
+    if start == "rotating":
+        tob = bit_torque(vf.bit_model, vf.spin, vf.bit_static, vf.bit_ratio, vf.bit_lambda,
+                         speed_width=vf.angular_width, decay_speed=vf.coulomb_decay)
+        qt = (vf.spin * m.f0_per_spin + m.tor_rows[vf.bit_row] * tob) / m.lam_tor
+        qdt = jnp.zeros_like(qt)
+        body = vf.spin
+    elif start == "rest":
+        qt = jnp.zeros_like(m.lam_tor)
+        qdt = -vf.spin * m.rigid_tor  # absolute speed zero at every free node
+        body = jnp.zeros(())
+    else:
+        raise ValueError(f"start: must be 'rest' or 'rotating', got {start!r}")
+    return State(
+        q=jnp.concatenate([jnp.zeros(2 * nl), qt]), qd=jnp.concatenate([jnp.zeros(2 * nl), qdt]),
+        imp_pos=jnp.zeros((ni, 2)), imp_vel=jnp.zeros((ni, 2)), imp_spin=jnp.full((ni,), body),
+        damper_speed=body * jnp.ones(()), dissipated=jnp.zeros(()),
+    )

@@ -1,0 +1,83 @@
+"""Summary metrics of a simulation, as jax functions of its outputs.
+
+Whirl amplitude is the largest radial displacement of a point over the final
+window; stick-slip is flagged when the bit speed in that window falls below
+``stick_threshold`` times the top-drive speed or rises above
+``overspeed_threshold`` times it; impacts are contact onsets over the whole run.
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+import numpy as np
+
+from .case import Case
+from .simulate import Result
+
+RPM = 2.0 * np.pi / 60.0
+REPORTED_POINTS = ("B", "C", "D")
+
+
+def point_rows(case: Case, result: Result, points=REPORTED_POINTS) -> dict[str, int]:
+    """Row of each named point (those the case has) in the result's node list."""
+    pos = {n: i for i, n in enumerate(result.nodes)}
+    named = dict(case.points)
+    return {p: pos[named[p]] for p in points if p in named and named[p] in pos}
+
+
+def window_mask(case: Case, result: Result):
+    return result.ts >= result.ts[-1] - case.simulation.window
+
+
+def radius(result: Result, row: int):
+    """Radial displacement (m) of one node over time."""
+    r2 = jnp.sum(result.outputs["lateral"][:, row] ** 2, -1)
+    safe = jnp.where(r2 > 0, r2, 1.0)  # double where: finite gradient at a pinned point
+    return jnp.where(r2 > 0, jnp.sqrt(safe), 0.0)
+
+
+def amplitude(case: Case, result: Result, point: str):
+    """Peak radial displacement (m) of a named point over the final window."""
+    r = radius(result, point_rows(case, result, (point,))[point])
+    return jnp.max(jnp.where(window_mask(case, result), r, 0.0))
+
+
+def rms_radius(case: Case, result: Result, point: str):
+    """RMS radial displacement (m) of a named point over the final window."""
+    r = radius(result, point_rows(case, result, (point,))[point])
+    m = window_mask(case, result)
+    return jnp.sqrt(jnp.sum(jnp.where(m, r**2, 0.0)) / jnp.sum(m))
+
+
+def bit_speed_stats(case: Case, result: Result):
+    """(min, max, mean) bit speed (rad/s) over the final window."""
+    w = result.outputs["bit_speed"]
+    m = window_mask(case, result)
+    return (jnp.min(jnp.where(m, w, jnp.inf)), jnp.max(jnp.where(m, w, -jnp.inf)),
+            jnp.sum(jnp.where(m, w, 0.0)) / jnp.sum(m))
+
+
+def impacts(result: Result):
+    """Number of contact onsets (0 -> 1 transitions of the sampled contact state), all impactors."""
+    c = result.outputs["contact"]
+    if c.shape[-1] == 0:
+        return jnp.zeros((), dtype=int)
+    return jnp.sum((c[1:] > 0.5) & (c[:-1] < 0.5))
+
+
+def summary(case: Case, result: Result) -> dict:
+    """JSON-ready summary (host values): amplitudes (mm), bit speed (rpm), stick-slip, impacts."""
+    lo, hi, mean = (float(x) / RPM for x in bit_speed_stats(case, result))
+    top = float(case.operation.rpm)
+    sim = case.simulation
+    rows = point_rows(case, result)
+    return dict(
+        amplitude_mm={p: 1e3 * float(amplitude(case, result, p)) for p in rows},
+        rms_mm={p: 1e3 * float(rms_radius(case, result, p)) for p in rows},
+        bit_rpm=dict(min=lo, max=hi, mean=mean),
+        stick_slip=bool(lo < sim.stick_threshold * top or hi > sim.overspeed_threshold * top),
+        impacts=int(impacts(result)),
+        peak_contact_force_n=float(jnp.max(result.outputs["contact_force"], initial=0.0)),
+        steps=int(result.steps),
+        ok=bool(result.ok),
+    )

@@ -1,0 +1,70 @@
+"""Labelled results files (xarray / netCDF) that carry the case they came from."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .case import Case
+from .simulate import Result
+
+
+def to_dataset(case: Case, result: Result, case_toml: str, summary: dict) -> xr.Dataset:
+    """The run as an `xarray.Dataset`: time series with named coordinates, the
+    resolved case (TOML) and the summary in the attributes."""
+    out = {k: np.asarray(v) for k, v in result.outputs.items()}
+    named = {i: n for n, i in case.points}
+    node_names = [named.get(n, f"node{n}") for n in result.nodes]
+    ni = out["impactor_rel"].shape[1]
+    ds = xr.Dataset(
+        data_vars=dict(
+            lateral=(("time", "node", "axis"), out["lateral"], {"units": "m"}),
+            lateral_velocity=(("time", "node", "axis"), out["lateral_velocity"], {"units": "m/s"}),
+            bit_speed=(("time",), out["bit_speed"], {"units": "rad/s"}),
+            collar_speed=(("time",), out["collar_speed"], {"units": "rad/s"}),
+            damper_speed=(("time",), out["damper_speed"], {"units": "rad/s"}),
+            impactor_rel=(("time", "impactor", "axis"), out["impactor_rel"], {"units": "m"}),
+            impactor_rel_velocity=(("time", "impactor", "axis"), out["impactor_rel_velocity"], {"units": "m/s"}),
+            contact=(("time", "impactor"), out["contact"], {"units": "1"}),
+            contact_force=(("time", "impactor"), out["contact_force"], {"units": "N"}),
+            dissipated=(("time",), out["dissipated"], {"units": "J"}),
+        ),
+        coords=dict(
+            time=("time", np.asarray(result.ts), {"units": "s"}),
+            node=("node", node_names),
+            node_index=("node", np.asarray(result.nodes)),
+            axis=("axis", ["y", "z"]),
+            impactor=("impactor", np.arange(1, ni + 1)),
+        ),
+        attrs=dict(case_toml=case_toml, summary=json.dumps(summary), result_code=int(result.result),
+                   steps=int(result.steps), producer="drilljax"),
+    )
+    return ds
+
+
+def write_atomic(path: str | Path, write) -> None:
+    """Call ``write(tmp_path)`` then move the file into place (no half-written output)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=path.suffix, dir=path.parent, prefix=".tmp-")
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def save_dataset(ds: xr.Dataset, path: str | Path) -> None:
+    write_atomic(path, lambda tmp: ds.to_netcdf(tmp, engine="scipy"))
+
+
+def load_dataset(path: str | Path) -> xr.Dataset:
+    """Open a results file; ``ds.attrs["case_toml"]`` reproduces the run."""
+    return xr.load_dataset(path, engine="scipy")

@@ -1,0 +1,114 @@
+"""Time integration of a case with diffrax, outputs and summary metrics.
+
+`simulate(case)` is a pure function of the case pytree (plus static settings), so
+`jax.jit`, `jax.vmap` over a batch of cases and `jax.grad` of a smooth metric all
+apply to it directly. Failures are reported by a result code, not an exception,
+so that a batch goes on; `check(result)` raises for a single run.
+"""
+
+from __future__ import annotations
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from .case import Case
+from .dynamics import State, VectorField, build_vector_field, initial_state
+
+SOLVERS = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8, "bosh3": diffrax.Bosh3}
+
+
+class SimulationError(RuntimeError):
+    """A solve that did not reach its end time (step budget exhausted, step size collapsed, NaN)."""
+
+
+class Result(eqx.Module):
+    """A simulation's time series, final state and solver statistics.
+
+    `outputs` holds arrays with a leading time axis: ``lateral`` (t, nodes, 2) m,
+    ``lateral_velocity`` (t, nodes, 2) m/s at the reduced model's nodes (see
+    `nodes`), ``bit_speed``, ``collar_speed`` (at the unbalance point) and
+    ``damper_speed`` (t,) rad/s, ``impactor_rel`` (t, ni, 2) m and
+    ``impactor_rel_velocity`` (t, ni, 2) m/s relative to the collar, ``contact`` (t, ni) 0/1, ``contact_force`` (t, ni) N, ``dissipated`` (t,) J.
+    """
+
+    ts: Float[Array, " t"]
+    outputs: dict
+    final: State
+    steps: Array
+    result: Array  # diffrax RESULTS code (0: successful)
+    nodes: tuple[int, ...] = eqx.field(static=True)
+
+    @property
+    def ok(self):
+        return self.result == 0
+
+
+def observe(vf: VectorField, t, y: State) -> dict:
+    f = vf.forces(t, y)
+    pos, vel, _, twist_rate = vf.string_motion(y)
+    delta = jnp.sqrt(jnp.sum(f.rel_pos**2, -1)) - vf.clearance
+    rel_vel = y.imp_vel - f.station_vel
+    return dict(
+        lateral=pos, lateral_velocity=vel, bit_speed=f.bit_speed, impactor_rel_velocity=rel_vel,
+        collar_speed=vf.spin + twist_rate[vf.unbalance_row],
+        damper_speed=y.damper_speed, impactor_rel=f.rel_pos,
+        contact=(delta > 0).astype(float), contact_force=f.contact["normal_force"],
+        dissipated=y.dissipated,
+    )
+
+
+def solve(vf: VectorField, y0: State, t0: float, t1: float, ts, *, rtol: float, atol: float,
+          max_steps: int, solver: str = "tsit5", progress: bool = False, adjoint=None):
+    """Integrate `vf` from `y0`; returns the raw diffrax solution (outputs at `ts`)."""
+    kwargs = {}
+    if progress:
+        kwargs["progress_meter"] = diffrax.TqdmProgressMeter(refresh_steps=200)
+    if adjoint is not None:
+        kwargs["adjoint"] = adjoint
+    return diffrax.diffeqsolve(
+        diffrax.ODETerm(vf), SOLVERS[solver](), t0, t1, dt0=None, y0=y0,
+        saveat=diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts, fn=lambda t, y, args: observe(vf, t, y)),
+                                    diffrax.SubSaveAt(t1=True)]),
+        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
+        max_steps=max_steps, throw=False, **kwargs,
+    )
+
+
+def time_grid(case: Case, duration: float | None = None) -> np.ndarray:
+    T = case.simulation.duration if duration is None else duration
+    n = int(round(T * case.simulation.save_rate)) + 1
+    return np.linspace(0.0, T, n)
+
+
+def simulate(case: Case, duration: float | None = None, *, y0: State | None = None,
+             progress: bool = False, adjoint=None) -> Result:
+    """Simulate a case from rest (or from `y0`) for `duration` s (default: the case's).
+
+    **Returns:** a `Result`; check ``result.ok`` (or call `check`) before use.
+    """
+    vf = build_vector_field(case)
+    y0 = initial_state(vf, case.simulation.start) if y0 is None else y0
+    ts = time_grid(case, duration)
+    sim = case.simulation
+    sol = solve(vf, y0, 0.0, float(ts[-1]), jnp.asarray(ts), rtol=sim.rtol, atol=sim.atol,
+                max_steps=sim.max_steps, solver=sim.solver, progress=progress, adjoint=adjoint)
+    outputs, final = sol.ys
+    return Result(ts=jnp.asarray(ts), outputs=outputs, final=jax.tree.map(lambda x: x[-1], final),
+                  steps=sol.stats["num_steps"], result=sol.result._value, nodes=vf.model.nodes)
+
+
+def result_message(code: int) -> str:
+    """The diffrax message of a result code."""
+    return str(diffrax.RESULTS._index_to_message[int(code)])
+
+
+def check(result: Result) -> Result:
+    """Raise `SimulationError` with a clear message if the solve failed."""
+    code = int(result.result)
+    if code != 0:
+        raise SimulationError(f"the solve failed after {int(result.steps)} steps: {result_message(code)}")
+    return result
