@@ -62,7 +62,8 @@ def generalized_eigh(K, M):
 
 
 def _omega(lam):
-    return jnp.sqrt(jnp.maximum(lam, 0.0)) * jnp.sign(lam)
+    """``sqrt(lam)``, and ``-sqrt(|lam|)`` for a negative (buckled) eigenvalue."""
+    return jnp.sign(lam) * jnp.sqrt(jnp.abs(lam))
 
 
 @eqx.filter_jit
@@ -94,13 +95,33 @@ def synchronous_modes(case: Case, whirl: str = "forward"):
 
     **Returns:** ``(speeds, shapes)``: critical speeds (rad/s, ascending) and
     mass-normalised shapes on the free DOFs of the x–y plane (``blocks(case).v``).
+    A mode that cannot whirl synchronously (``K x = Omega^2 (M - G_vw) x`` with a negative
+    ``Omega^2``, where rotary inertia dominates) gets a negative value, sorted first.
     """
     mats = assemble(case)
     b = blocks(case)
     M, K, G = mats["mass"], mats["stiffness"], mats["gyroscopic"]
     sign = {"forward": -1.0, "backward": 1.0}[whirl]
-    lam, X = generalized_eigh(_sub(K, b.v), _sub(M, b.v) + sign * _sub(G, b.v, b.w))
+    lam, X = _pencil_eigh(_sub(K, b.v), _sub(M, b.v) + sign * _sub(G, b.v, b.w))
     return _omega(lam), X
+
+
+def _pencil_eigh(K, B):
+    """Eigenpairs of ``K x = lam B x``, ascending, ``X^T B X = I`` where ``B`` is positive definite.
+
+    ``M - G_vw`` is indefinite when rotary inertia dominates somewhere (a disk with polar
+    inertia above its diametral one, or short thick elements of a fine mesh); the pencil is
+    then solved as ``B x = (1 / lam) K x`` on the (positive-definite) stiffness, and modes that
+    have no synchronous forward whirl get ``lam < 0``.
+    """
+    def reciprocal():
+        mu, Y = generalized_eigh(B, K)
+        lam = 1.0 / mu
+        order = jnp.argsort(lam)
+        return lam[order], (Y / jnp.sqrt(jnp.abs(mu)))[:, order]
+
+    definite = jnp.all(jnp.isfinite(jnp.linalg.cholesky(B)))
+    return jax.lax.cond(definite, lambda: generalized_eigh(K, B), reciprocal)
 
 
 def critical_speeds_rad(case: Case) -> dict[str, Float[Array, " n"]]:
@@ -233,7 +254,9 @@ def _complex_modes(case, rpm, method, n_lateral, n_torsional, n_axial) -> Modes:
         raise ValueError(f"method: must be 'reduced' or 'full', got {method!r}")
     n = Kr.shape[0]
     A = jnp.block([[jnp.zeros((n, n)), jnp.eye(n)], [-Minv @ Kr, -Minv @ Dr]])
-    lam, Z = jnp.linalg.eig(A)
+    # jnp.linalg.eig refuses any derivative once eigenvectors are computed; opt in so that
+    # grad of the (simple) eigenvalues works, as documented above.
+    lam, Z = jax.lax.linalg.eig(A, compute_left_eigenvectors=False, enable_eigvec_derivs=True)
     # Keep one of each conjugate pair, by frequency; overdamped (real) roots and
     # the conjugates sort last and are marked by a non-positive frequency.
     key = jnp.where(_oscillatory(lam), jnp.imag(lam), jnp.inf)

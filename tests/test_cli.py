@@ -1,0 +1,198 @@
+"""The `drilljax` command line (in process through `drilljax.cli.main`, and once as the
+installed console script) and case-file validation through `drilljax.load_case`."""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import tomli_w
+import tomllib
+
+import drilljax
+from drilljax.casefile import CaseError
+from drilljax.cli import main
+
+# (--set override, the key the message must name)
+BAD_OVERRIDES = [
+    ("sections.drill_collar.inner_diameter=0.15", "sections.drill_collar.inner_diameter"),  # id == od
+    ("sections.drill_pipe.inner_diameter=0.2", "sections.drill_pipe.inner_diameter"),  # id > od
+    ("sections.drill_pipe.length=0", "sections.drill_pipe.length"),
+    ("sections.drill_collar.length=-15", "sections.drill_collar.length"),
+    ("impactors.masses=[31.8,31.8,31.8,-5.0,31.8,31.8,31.8,31.8,31.8]", "impactors.masses[3]"),
+    ("torsional_damper.mass=-226", "torsional_damper.mass"),
+    ("sections.drill_pipe.elements=0", "sections.drill_pipe.elements"),
+    ("sections.drill_pipe.length=nan", "sections.drill_pipe.length"),
+    ("sections.drill_pipe.length=inf", "sections.drill_pipe.length"),
+    ("sections.drill_pipe.stiffness=1", "sections.drill_pipe.stiffness"),
+    ("no_such_key=1", "no_such_key"),
+    ("impactors.masses=[15.9,15.9]", "impactors.masses"),
+    ("sections.drill_pipe.elements=2.5", "sections.drill_pipe.elements"),
+    ("operation.condition=hovering", "operation.condition"),
+    ("supports.lateral_pins=['Z']", "supports.lateral_pins"),
+]
+
+
+def run(capsys, *argv):
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def assert_one_line_error(rc, out, err, key):
+    assert rc == 2
+    assert out == ""
+    assert "Traceback" not in err
+    lines = err.splitlines()
+    assert len(lines) == 1 and err.endswith("\n"), err
+    assert lines[0].startswith("drilljax: error: ")
+    assert key in lines[0]
+
+
+@pytest.mark.parametrize("override,key", BAD_OVERRIDES)
+def test_bad_override_cli(capsys, override, key):
+    assert_one_line_error(*run(capsys, "modes", "rob", "--set", override), key)
+
+
+@pytest.mark.parametrize("override,key", BAD_OVERRIDES)
+def test_bad_override_load_case(override, key):
+    with pytest.raises(CaseError) as e:
+        drilljax.load_case("rob", [override])
+    msg = str(e.value)
+    assert "\n" not in msg and msg.startswith(key), msg
+
+
+def test_unknown_case(capsys):
+    assert_one_line_error(*run(capsys, "modes", "no-such-case"), "no-such-case")
+    assert_one_line_error(*run(capsys, "case", "show", "no-such-case"), "no-such-case")
+    with pytest.raises(CaseError, match="no-such-case: unknown case"):
+        drilljax.load_case("no-such-case")
+
+
+def test_malformed_toml(capsys, tmp_path):
+    bad = tmp_path / "broken.toml"
+    bad.write_text('name = "broken"\n[sections.pipe\nlength = 10.0\n')
+    assert_one_line_error(*run(capsys, "modes", str(bad)), "broken.toml")
+    with pytest.raises(CaseError, match="malformed TOML"):
+        drilljax.load_case(bad)
+    missing = tmp_path / "missing.toml"
+    assert_one_line_error(*run(capsys, "modes", str(missing)), "missing.toml")
+
+
+def test_invalid_case_file(capsys, tmp_path):
+    """A well-formed file with a physical error and one with a missing required key."""
+    text = drilljax.casefile.to_toml(drilljax.load_case_dict("rob"))
+    raw = tomllib.loads(text)
+    raw["sections"]["drill_collar"]["outer_diameter"] = 0.05  # below its 0.075 bore
+    path = tmp_path / "thin.toml"
+    path.write_text(tomli_w.dumps(raw))
+    assert_one_line_error(*run(capsys, "modes", str(path)), "sections.drill_collar.inner_diameter")
+    del raw["sections"]["drill_collar"]["elements"]
+    path.write_text(tomli_w.dumps(raw))
+    assert_one_line_error(*run(capsys, "case", "show", str(path)), "sections.drill_collar.elements")
+
+
+def test_bad_command_line(capsys):
+    assert_one_line_error(*run(capsys, "modes", "rob", "--rpm-range", "130", "100"), "--rpm-range")
+    assert_one_line_error(*run(capsys, "modes", "rob", "--set", "novalue"), "novalue")
+    assert_one_line_error(*run(capsys, "modes", "rob", "--count", "0"), "--count")
+    assert_one_line_error(*run(capsys, "frobnicate"), "frobnicate")
+
+
+def test_case_list(capsys):
+    rc, out, err = run(capsys, "case", "list")
+    assert rc == 0 and err == ""
+    names = [line.split()[0] for line in out.splitlines()]
+    assert {"rob", "da", "da-long"} <= set(names)
+
+
+def test_case_show_round_trip(capsys, tmp_path, rob):
+    rc, out, err = run(capsys, "case", "show", "rob")
+    assert rc == 0 and err == ""
+    parsed = tomllib.loads(out)
+    assert parsed["name"] == "rob" and parsed["operation"]["condition"] == "rob"
+    path = tmp_path / "rob-copy.toml"
+    path.write_text(out)
+    again = drilljax.load_case(path)
+    a, b = drilljax.critical_speeds_rad(rob), drilljax.critical_speeds_rad(again)
+    for k in ("forward", "backward", "torsional", "axial"):
+        np.testing.assert_array_equal(np.asarray(a[k]), np.asarray(b[k]))
+    # overrides are written out too
+    rc, out, _ = run(capsys, "case", "show", "rob", "--set", "impactors.clearance=0.02")
+    assert tomllib.loads(out)["impactors"]["clearance"] == 0.02
+
+
+def test_modes_json(capsys, rob):
+    rc, out, err = run(capsys, "modes", "rob", "--json", "--rpm", "119")
+    assert rc == 0 and err == ""
+    assert len(out.strip().splitlines()) == 1
+    res = json.loads(out)
+    assert set(res) == {"case", "rpm", "modes", "critical_speeds"}
+    assert res["case"] == "rob" and res["rpm"] == 119.0
+    modes = res["modes"]
+    assert len(modes) == 20
+    freqs = [m["frequency_hz"] for m in modes]
+    assert freqs == sorted(freqs) and freqs[0] > 0
+    for m in modes:
+        assert set(m) == {"frequency_hz", "eigenvalue", "damping_ratio", "kind", "whirl"}
+        re, im = m["eigenvalue"]
+        assert im == pytest.approx(2 * np.pi * m["frequency_hz"], rel=1e-12)
+        assert m["damping_ratio"] == pytest.approx(-re / np.hypot(re, im), rel=1e-12)
+        assert m["kind"] in ("lateral", "torsional", "axial")
+        assert (m["whirl"] in ("forward", "backward")) == (m["kind"] == "lateral")
+    crit = res["critical_speeds"]
+    rpms = [c["rpm"] for c in crit]
+    assert rpms == sorted(rpms) and all(0 <= r <= 300 for r in rpms) and len(rpms) > 10
+    assert all(set(c) == {"rpm", "kind", "whirl"} for c in crit)
+    fwd = [c["rpm"] for c in crit if c["whirl"] == "forward" and 100 <= c["rpm"] <= 130]
+    assert len(fwd) == 1 and fwd[0] == pytest.approx(118.86, abs=0.01)
+    # the same numbers as the library
+    lib = drilljax.modal_analysis(rob, 119.0)
+    assert lib["modes"] == modes and lib["critical_speeds"] == crit
+
+
+def test_modes_shapes_and_text(capsys, rob):
+    rc, out, _ = run(capsys, "modes", "rob", "--json", "--shapes", "--count", "3", "--rpm-range", "100", "130")
+    assert rc == 0
+    res = json.loads(out)
+    assert len(res["modes"]) == 3
+    n = rob.n_nodes
+    for e in res["modes"] + [c for c in res["critical_speeds"] if c["kind"] == "lateral"]:
+        s = e["shape"]
+        assert set(s) == {"depth_m", "lateral", "torsional"}
+        assert len(s["depth_m"]) == len(s["lateral"]) == len(s["torsional"]) == n
+        assert s["depth_m"][0] == 0.0 and s["depth_m"][-1] == pytest.approx(95.0)
+        assert max(abs(x) for x in s["lateral"]) == pytest.approx(1.0)
+    rc, out, _ = run(capsys, "modes", "rob", "--count", "3")
+    assert rc == 0
+    assert out.startswith("case rob at 119 rpm") and "critical speeds in 0-300 rpm:" in out
+    assert "lateral forward" in out
+
+
+def test_plots_are_png(capsys, tmp_path):
+    png = tmp_path / "figs" / "shape.png"
+    rc, _, err = run(capsys, "modes", "rob", "--plot", str(png), "--count", "3")
+    assert rc == 0 and err == ""
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    png = tmp_path / "campbell.png"
+    rc, out, err = run(capsys, "campbell", "rob", "--rpm-range", "100", "130", "--points", "31",
+                       "--json", "--plot", str(png))
+    assert rc == 0 and err == ""
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    res = json.loads(out)
+    assert len(res["rpm"]) == 31 and len(res["frequency_hz"]) == 31
+    assert [c["rpm"] for c in res["critical_speeds"] if c["whirl"] == "forward"] == [pytest.approx(118.86, abs=0.01)]
+
+
+def test_console_script():
+    exe = shutil.which("drilljax")
+    cmd = [exe] if exe else [sys.executable, "-m", "drilljax.cli"]
+    ok = subprocess.run([*cmd, "case", "list"], capture_output=True, text=True, timeout=300)
+    assert ok.returncode == 0, ok.stderr
+    assert {"rob", "da", "da-long"} <= {line.split()[0] for line in ok.stdout.splitlines()}
+    bad = subprocess.run([*cmd, "modes", "rob", "--set", "sections.drill_pipe.length=nan"],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and bad.stdout == ""
+    assert bad.stderr.splitlines() == ["drilljax: error: sections.drill_pipe.length: must be finite, got nan"]
