@@ -72,6 +72,7 @@ class Bit(eqx.Module):
     """Torque-on-bit law (paper Eq. 22 and Fig. 4)."""
 
     static_torque: Scalar  # N m, T_stt (Coulomb) or T_S0 (Stribeck)
+    torque_per_wob: Scalar  # m, added static torque per N of weight on bit
     sliding_ratio: Scalar  # -, T_sld / T_stt
     stribeck_lambda: Scalar  # s/rad
     model: str = eqx.field(static=True)  # "coulomb" | "stribeck" | "none"
@@ -182,6 +183,12 @@ class Case(eqx.Module):
                 return tuple(range(start, start + s.elements + 1))
             start += s.elements
         raise KeyError(name)
+
+    @property
+    def bit_static_torque(self) -> Scalar:
+        """T_stt (or T_S0) in N m, including the share that grows with weight on bit."""
+        wob = self.operation.wob if self.operation.condition == "da" else 0.0
+        return self.bit.static_torque + self.bit.torque_per_wob * wob
 
     @property
     def spin(self) -> Scalar:

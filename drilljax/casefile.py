@@ -266,7 +266,7 @@ def build(c: dict) -> Case:
         torsional_damper=TorsionalDamper(**{k: f(v) for k, v in td.items() if k != "enabled"},
                                          enabled=td["enabled"]),
         operation=Operation(rpm=f(op["rpm"]), wob=f(op["wob"]), condition=op["condition"]),
-        bit=Bit(static_torque=f(bit["static_torque"]), sliding_ratio=f(bit["sliding_ratio"]),
+        bit=Bit(static_torque=f(bit["static_torque"]), torque_per_wob=f(bit["torque_per_wob"]), sliding_ratio=f(bit["sliding_ratio"]),
                 stribeck_lambda=f(bit["stribeck_lambda"]), model=bit["model"]),
         cross_coupling=CrossCoupling(kxy=f(c["cross_coupling"]["kxy"]),
                                      points=tuple(c["cross_coupling"]["points"])),

@@ -198,7 +198,7 @@ def build_vector_field(case: Case) -> VectorField:
         damper_inertia=td.inertia,
         damper_damping=td.damping,
         damper_friction_torque=td.friction * td.mass * case.gravity * td.friction_radius,
-        bit_static=case.bit.static_torque,
+        bit_static=case.bit_static_torque,
         bit_ratio=case.bit.sliding_ratio,
         bit_lambda=case.bit.stribeck_lambda,
         unbalance_me=case.unbalance.mass * case.unbalance.eccentricity,
@@ -222,9 +222,12 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
     - ``"rest"``: the whole string, bit, impactors and damper at rest while the top
       drive already turns at the spin speed (twist rate ``-spin`` at every node,
       zero twist): the bit starts stuck, as when rotation starts on bottom.
-    - ``"rotating"``: steady rigid rotation at the spin speed, wound up by the
-      mud drag and the sliding bit torque at that speed; impactors and damper
-      turn with the collar.
+    - ``"rotating"``: steady rotation at the spin speed, wound up by the mud drag
+      and the sliding bit torque at that speed, and whirling on the linear
+      steady-state orbit of the unbalance (`unbalance_orbit`), so that a run
+      without impactors starts on its limit orbit instead of exciting the
+      string's slow, overdamped pendulum modes; impactors concentric and
+      turning with the collar.
     """
     m, nl = vf.model, vf.n_lat
     ni = vf.n_imp
@@ -234,14 +237,34 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
         qt = (vf.spin * m.f0_per_spin + m.tor_rows[vf.bit_row] * tob) / m.lam_tor
         qdt = jnp.zeros_like(qt)
         body = vf.spin
+        qv, qw, dv, dw = unbalance_orbit(vf, qt)
     elif start == "rest":
         qt = jnp.zeros_like(m.lam_tor)
         qdt = -vf.spin * m.rigid_tor  # absolute speed zero at every free node
         body = jnp.zeros(())
+        qv = qw = dv = dw = jnp.zeros(nl)
     else:
         raise ValueError(f"start: must be 'rest' or 'rotating', got {start!r}")
     return State(
-        q=jnp.concatenate([jnp.zeros(2 * nl), qt]), qd=jnp.concatenate([jnp.zeros(2 * nl), qdt]),
+        q=jnp.concatenate([qv, qw, qt]), qd=jnp.concatenate([dv, dw, qdt]),
         imp_pos=jnp.zeros((ni, 2)), imp_vel=jnp.zeros((ni, 2)), imp_spin=jnp.full((ni,), body),
         damper_speed=body * jnp.ones(()), dissipated=jnp.zeros(()),
     )
+
+
+def unbalance_orbit(vf: VectorField, qt):
+    """Linear steady-state response of the string (no impactors) to the rotating
+    unbalance at t = 0: modal ``(q_v, q_w, dq_v, dq_w)``.
+
+    Solves the complex synchronous problem ``(Lambda - W^2 + i W C) Q_v + i W^2 g Q_w + k_c Q_w = F``,
+    ``-i W^2 g Q_v - k_c Q_v + (Lambda - W^2 + i W C) Q_w = -i F`` for spin ``W``, with the force
+    phasor at the collar's initial rotation angle.
+    """
+    m, W, nl = vf.model, vf.spin, vf.n_lat
+    D = jnp.diag(m.lam_lat) - W**2 * jnp.eye(nl) + 1j * W * m.c_lat
+    G = 1j * W**2 * m.gyro + m.kc
+    A = jnp.block([[D, G], [-G, D]])
+    angle0 = (m.tor_rows @ qt)[vf.unbalance_row]
+    f = vf.unbalance_me * W**2 * jnp.exp(1j * angle0) * m.lat_rows[vf.unbalance_row]
+    Q = jnp.linalg.solve(A, jnp.concatenate([f, -1j * f]))
+    return jnp.real(Q[:nl]), jnp.real(Q[nl:]), jnp.real(1j * W * Q[:nl]), jnp.real(1j * W * Q[nl:])

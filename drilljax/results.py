@@ -33,6 +33,7 @@ def to_dataset(case: Case, result: Result, case_toml: str, summary: dict) -> xr.
             contact=(("time", "impactor"), out["contact"], {"units": "1"}),
             contact_force=(("time", "impactor"), out["contact_force"], {"units": "N"}),
             dissipated=(("time",), out["dissipated"], {"units": "J"}),
+            energy=(("time",), out["energy"], {"units": "J"}),
         ),
         coords=dict(
             time=("time", np.asarray(result.ts), {"units": "s"}),

@@ -74,6 +74,8 @@ SCHEMA: dict = {
     "bit": {
         "model": Key("choice", "-", "Torque-on-bit law.", "coulomb", choices=("coulomb", "stribeck", "none")),
         "static_torque": Key("float", "N m", "T_stt (Coulomb) or T_S0 (Stribeck).", 1000.0, "nonnegative"),
+        "torque_per_wob": Key("float", "m", "Added static torque per newton of WOB: T_stt = static_torque + "
+                              "torque_per_wob * wob (e.g. 2/3 mu R_bit for a flat cutting face).", 0.0, "nonnegative"),
         "sliding_ratio": Key("float", "-", "T_sld / T_stt for the Coulomb law (paper: 0.8).", 0.8, "fraction"),
         "stribeck_lambda": Key("float", "s/rad", "Stribeck decay constant lambda in Eq. 22.", 0.02, "nonnegative"),
     },
@@ -129,3 +131,35 @@ SCHEMA: dict = {
 # Tables whose entries are user-named (sections, points) or listed (arrays of tables).
 NAMED_TABLES = ("sections", "points")
 ARRAY_TABLES = ("lumped_masses", "springs")
+
+
+def reference_markdown() -> str:
+    """The key reference (`docs/case-reference.md`), generated from `SCHEMA`."""
+    lines = [
+        "# Case-file reference",
+        "",
+        "Generated from `drilljax/schema.py` (`python -m drilljax.schema > docs/case-reference.md`).",
+        "Every command takes a built-in case name or a TOML path, and `--set KEY=VALUE` overrides",
+        "(VALUE a TOML literal, e.g. `--set 'impactors.masses=[31.8, 31.8]'`). All values are SI.",
+        "",
+    ]
+    for table, spec in SCHEMA.items():
+        if isinstance(spec, Key):
+            lines.append(f"- `{table}` ({spec.unit}, default `{spec.default!r}`): {spec.doc}")
+            continue
+        where = {"sections": "`[sections.NAME]`, one table per section, top to bottom; the last is the collar",
+                 "points": "`[points.NAME]`, named points besides the automatic O (top), A (top of the collar), "
+                           "B (bottom, the bit) and D (middle of the collar)",
+                 "lumped_masses": "`[[lumped_masses]]`, an array of tables",
+                 "springs": "`[[springs]]`, an array of tables"}.get(table, f"`[{table}]`")
+        lines += ["", f"## {table}", "", where, "", "| key | unit | default | meaning |", "|---|---|---|---|"]
+        for k, s in spec.items():
+            default = "required" if s.default is None and table in ("sections", "points", "lumped_masses", "springs") \
+                else ("derived" if s.default is None else f"`{s.default!r}`")
+            choices = f" One of: {', '.join(s.choices)}." if s.choices else ""
+            lines.append(f"| `{k}` | {s.unit} | {default} | {s.doc}{choices} |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    print(reference_markdown(), end="")

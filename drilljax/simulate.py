@@ -32,7 +32,8 @@ class Result(eqx.Module):
     ``lateral_velocity`` (t, nodes, 2) m/s at the reduced model's nodes (see
     `nodes`), ``bit_speed``, ``collar_speed`` (at the unbalance point) and
     ``damper_speed`` (t,) rad/s, ``impactor_rel`` (t, ni, 2) m and
-    ``impactor_rel_velocity`` (t, ni, 2) m/s relative to the collar, ``contact`` (t, ni) 0/1, ``contact_force`` (t, ni) N, ``dissipated`` (t,) J.
+    ``impactor_rel_velocity`` (t, ni, 2) m/s relative to the collar, ``contact`` (t, ni) 0/1, ``contact_force`` (t, ni) N, ``dissipated`` (t,) J, ``energy`` (t,) J
+    (`VectorField.energy`).
     """
 
     ts: Float[Array, " t"]
@@ -57,7 +58,7 @@ def observe(vf: VectorField, t, y: State) -> dict:
         collar_speed=vf.spin + twist_rate[vf.unbalance_row],
         damper_speed=y.damper_speed, impactor_rel=f.rel_pos,
         contact=(delta > 0).astype(float), contact_force=f.contact["normal_force"],
-        dissipated=y.dissipated,
+        dissipated=y.dissipated, energy=vf.energy(y),
     )
 
 

@@ -1,0 +1,118 @@
+"""The paper's simulations (Hu, Palazzolo & Karkoub 2016, Figs 7-23) and the numbers it states.
+
+Each `Run` is a built-in case plus overrides; each `Claim` is a number or a
+trend the paper states, with a function that measures the same quantity from
+drilljax's results (`summaries`: run key -> `metrics.summary` dict).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+EVEN = "impactors.masses=[31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8]"
+HALF = "impactors.masses=[15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9]"
+MODE = "impactors.masses=[15.9, 15.9, 31.8, 47.7, 63.6, 47.7, 31.8, 15.9, 15.9]"
+OFF = ("impactors.enabled=false", "torsional_damper.enabled=false")
+STRIBECK = ("bit.model='stribeck'", "bit.static_torque=200.0")
+
+
+@dataclass(frozen=True)
+class Run:
+    key: str
+    case: str
+    overrides: tuple[str, ...]
+    label: str
+    duration: float = 10.0
+
+
+RUNS = [
+    Run("rob-none", "rob", ("impactors.enabled=false",), "ROB 119 rpm, no impactors"),
+    Run("rob-286", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm"),
+    Run("rob-143", "rob", (HALF, "operation.rpm=117.0"), "ROB 117 rpm, 143 kg, d = 10 mm"),
+    Run("rob-d20", "rob", (EVEN, "impactors.clearance=0.02"), "ROB 119 rpm, 286 kg, d = 20 mm"),
+    Run("rob-d30", "rob", (EVEN, "impactors.clearance=0.03"), "ROB 119 rpm, 286 kg, d = 30 mm"),
+    Run("da-none", "da", OFF, "DA 91 rpm Coulomb, no dampers"),
+    Run("da-even", "da", (EVEN,), "DA 91 rpm Coulomb, even masses, mu_A = 0.002"),
+    Run("da-mode", "da", (MODE,), "DA 91 rpm Coulomb, mode-oriented masses"),
+    Run("da-mu035", "da", (EVEN, "torsional_damper.friction=0.35"), "DA 91 rpm Coulomb, even, mu_A = 0.35"),
+    Run("st-none", "da", OFF + STRIBECK, "DA 91 rpm Stribeck, no dampers"),
+    Run("st-mode", "da", (MODE, *STRIBECK, "impactors.clearance=0.02"), "DA Stribeck, mode-oriented, d = 20 mm"),
+    Run("st-mu035", "da", (MODE, *STRIBECK, "impactors.clearance=0.02", "torsional_damper.friction=0.35"),
+        "DA Stribeck, d = 20 mm, mu_A = 0.35"),
+    Run("long-c-none", "da-long", OFF + ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, no dampers", 20.0),
+    Run("long-c", "da-long", ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, dampers", 20.0),
+    Run("long-s-none", "da-long", OFF + (STRIBECK[0], "operation.wob=3000.0"), "1.2 km Stribeck 3 kN, no dampers", 20.0),
+    Run("long-s", "da-long", (STRIBECK[0], "operation.wob=3000.0"), "1.2 km Stribeck 3 kN, dampers", 20.0),
+    Run("kxy-none", "da", OFF + ("cross_coupling.kxy=7000.0", "operation.rpm=93.0"), "Kxy 7 kN/m 93 rpm, no dampers"),
+    Run("kxy", "da", (MODE, "impactors.clearance=0.02", "cross_coupling.kxy=7000.0", "operation.rpm=93.0"),
+        "Kxy 7 kN/m 93 rpm, dampers, mode-oriented, d = 20 mm"),
+]
+
+
+@dataclass(frozen=True)
+class Claim:
+    text: str
+    paper: float | str
+    measure: object = field(repr=False)  # summaries -> float | bool
+    unit: str = ""
+    kind: str = "value"  # "value": within 25 %; "trend": a boolean the paper asserts
+
+
+def _amp(key, p):
+    return lambda s: s[key]["amplitude_mm"][p]
+
+
+CLAIMS = [
+    Claim("ROB amplitude at B, no impactors", 22.0, _amp("rob-none", "B"), "mm"),
+    Claim("ROB amplitude at C, no impactors", 12.0, _amp("rob-none", "C"), "mm"),
+    Claim("ROB amplitude at B, 286 kg, d = 10 mm", 14.0, _amp("rob-286", "B"), "mm"),
+    Claim("ROB amplitude at C, 286 kg, d = 10 mm", 8.0, _amp("rob-286", "C"), "mm"),
+    Claim("ROB amplitude at B, 143 kg, d = 10 mm", 16.0, _amp("rob-143", "B"), "mm"),
+    Claim("ROB amplitude at C, 143 kg, d = 10 mm", 9.0, _amp("rob-143", "C"), "mm"),
+    Claim("ROB: impactors reduce whirl at B and C", "yes",
+          lambda s: all(s["rob-286"]["amplitude_mm"][p] < s["rob-none"]["amplitude_mm"][p] for p in "BC"), kind="trend"),
+    Claim("ROB: 286 kg suppresses more than 143 kg (B)", "yes",
+          lambda s: s["rob-286"]["amplitude_mm"]["B"] < s["rob-143"]["amplitude_mm"]["B"], kind="trend"),
+    Claim("ROB: d = 20 mm suppresses more than d = 30 mm (C)", "yes",
+          lambda s: s["rob-d20"]["amplitude_mm"]["C"] < s["rob-d30"]["amplitude_mm"]["C"], kind="trend"),
+    Claim("ROB: d = 10 mm suppresses less than d = 20 mm (C)", "yes",
+          lambda s: s["rob-286"]["amplitude_mm"]["C"] > s["rob-d20"]["amplitude_mm"]["C"], kind="trend"),
+    Claim("DA amplitude at D, no dampers", 14.0, _amp("da-none", "D"), "mm"),
+    Claim("DA amplitude at D, even masses", 7.0, _amp("da-even", "D"), "mm"),
+    Claim("DA amplitude at D, mode-oriented masses", 4.0, _amp("da-mode", "D"), "mm"),
+    Claim("DA Coulomb, no dampers: peak bit speed / top-drive speed", 2.0,
+          lambda s: s["da-none"]["bit_rpm"]["max"] / 91.0, ""),
+    Claim("DA Coulomb, no dampers: stick-slip", "yes", lambda s: s["da-none"]["stick_slip"], kind="trend"),
+    Claim("DA Coulomb with torsional damper (mu_A = 0.002): no stick-slip", "yes",
+          lambda s: not s["da-even"]["stick_slip"], kind="trend"),
+    Claim("DA Stribeck, mu_A = 0.35, lambda = 0.02: limit-cycle minimum", 77.0,
+          lambda s: s["st-mu035"]["bit_rpm"]["min"], "rpm"),
+    Claim("DA Stribeck, mu_A = 0.35, lambda = 0.02: limit-cycle maximum", 105.0,
+          lambda s: s["st-mu035"]["bit_rpm"]["max"], "rpm"),
+    Claim("DA Stribeck with damper (mu_A = 0.002): no stick-slip", "yes",
+          lambda s: not s["st-mode"]["stick_slip"], kind="trend"),
+    Claim("1.2 km, Coulomb 30 kN: stick-slip without dampers", "yes", lambda s: s["long-c-none"]["stick_slip"], kind="trend"),
+    Claim("1.2 km, Coulomb 30 kN: suppressed with dampers", "yes", lambda s: not s["long-c"]["stick_slip"], kind="trend"),
+    Claim("1.2 km, Stribeck 3 kN: suppressed with dampers", "yes", lambda s: not s["long-s"]["stick_slip"], kind="trend"),
+    Claim("Kxy = 7 kN/m, no dampers: amplitude at D after 10 s", 400.0, _amp("kxy-none", "D"), "mm"),
+    Claim("Kxy = 7 kN/m with dampers: amplitude at D", 12.0, _amp("kxy", "D"), "mm"),
+]
+
+# Figure groups: (file stem, title, [(run key, legend)], point, show bit speed)
+FIGURES = [
+    ("fig07-09_rob_B", "ROB: displacement and velocity at B", [("rob-none", "no impactors"), ("rob-286", "286 kg"),
+                                                                ("rob-143", "143 kg, 117 rpm")], "B", False),
+    ("fig08-09_rob_C", "ROB: displacement and velocity at C", [("rob-none", "no impactors"), ("rob-286", "286 kg"),
+                                                                ("rob-143", "143 kg, 117 rpm")], "C", False),
+    ("fig11-13_rob_clearance", "ROB: clearance 10 / 20 / 30 mm at C", [("rob-286", "d = 10 mm"), ("rob-d20", "d = 20 mm"),
+                                                                       ("rob-d30", "d = 30 mm")], "C", False),
+    ("fig15-16_da_coulomb", "DA Coulomb at 91 rpm, point D", [("da-none", "no dampers"), ("da-even", "even"),
+                                                              ("da-mode", "mode-oriented")], "D", True),
+    ("fig17-19_da_stribeck", "DA Stribeck at 91 rpm, point D", [("st-none", "no dampers"), ("st-mode", "mu_A = 0.002"),
+                                                                ("st-mu035", "mu_A = 0.35")], "D", True),
+    ("fig18_da_mu035", "DA Coulomb, mu_A = 0.35, point D", [("da-even", "mu_A = 0.002"), ("da-mu035", "mu_A = 0.35")], "D", True),
+    ("fig20-21_da_long", "1.2 km string at 34 rpm", [("long-c-none", "Coulomb 30 kN, none"), ("long-c", "Coulomb 30 kN, dampers"),
+                                                     ("long-s-none", "Stribeck 3 kN, none"), ("long-s", "Stribeck 3 kN, dampers")],
+     "D", True),
+    ("fig22-23_kxy", "Cross-coupled stiffness 7 kN/m at 93 rpm, point D", [("kxy-none", "no dampers"), ("kxy", "dampers")], "D", True),
+]
