@@ -102,7 +102,7 @@ SCHEMA: dict = {
                       "`operation.rpm` (spud-in; the bit starts stuck). `rotating`: steady rotation at that "
                       "speed, wound up by the mean mud drag and sliding bit torque.", "rest",
                       choices=("rest", "rotating")),
-        "lateral_modes": Key("int", "-", "Bending modes kept per plane in the reduced model.", 24, "positive"),
+        "lateral_modes": Key("int", "-", "Bending modes kept per plane in the reduced model.", 32, "positive"),
         "torsional_modes": Key("int", "-", "Torsional modes kept in the reduced model.", 8, "positive"),
         "stick_threshold": Key("float", "-", "Stick-slip if the bit speed falls below this fraction of the "
                                "top-drive speed in the final window...", 0.1, "nonnegative"),

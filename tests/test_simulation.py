@@ -1,0 +1,246 @@
+"""The nonlinear simulator: energy, dissipation balance, stick-slip, dampers, jit/vmap/grad."""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import drilljax
+from drilljax.casefile import build, load_case_dict
+from drilljax.dynamics import build_vector_field, initial_state
+from drilljax.metrics import amplitude, summary
+from drilljax.simulate import simulate, solve
+
+CONSERVATIVE = [
+    "operation.rpm=0.0", "sections.drill_pipe.lateral_damping=0.0", "sections.drill_collar.lateral_damping=0.0",
+    "unbalance.eccentricity=0.0", "bit.model='none'", "torsional_damper.enabled=false", "smoothing.gap=1e-9",
+]
+
+
+def _kicked(overrides, seed=0):
+    """A non-rotating `da` string whose impactors are thrown at the walls at 0.3 m/s."""
+    case = build(load_case_dict("da", overrides))
+    vf = build_vector_field(case)
+    rng = np.random.default_rng(seed)
+    ang = rng.uniform(0, 2 * np.pi, vf.n_imp)
+    y0 = initial_state(vf, "rotating")
+    y0 = eqx.tree_at(lambda s: s.imp_vel, y0, jnp.asarray(0.3 * np.stack([np.cos(ang), np.sin(ang)], -1)))
+    y0 = eqx.tree_at(lambda s: s.imp_spin, y0, jnp.asarray(rng.normal(size=vf.n_imp)))
+    return vf, y0
+
+
+def _run(vf, y0, rtol, T=1.0):
+    sol = solve(vf, y0, 0.0, T, jnp.linspace(0, T, 1001), rtol=rtol, atol=rtol * 1e-3, max_steps=10**6)
+    assert int(sol.result._value) == 0
+    out, _ = sol.ys
+    contact = np.asarray(out["contact"])
+    impacts = int(((contact[1:] > 0.5) & (contact[:-1] < 0.5)).sum())
+    return np.asarray(out["energy"]), np.asarray(out["dissipated"]), impacts
+
+
+def test_energy_conserved_over_many_impacts():
+    vf, y0 = _kicked(CONSERVATIVE + ["impactors.alpha=0.0", "impactors.friction=0.0"])
+    drift = {}
+    for rtol in (1e-6, 1e-8):
+        E, D, impacts = _run(vf, y0, rtol)
+        assert impacts > 50
+        assert np.abs(D).max() < 1e-9 * E[0]  # nothing dissipates (round-off only)
+        drift[rtol] = np.abs(E - E[0]).max() / E[0]
+    # Conserved to the solver tolerance: the drift shrinks with the tolerance.
+    assert drift[1e-8] < 1e-4
+    assert drift[1e-8] < 0.05 * drift[1e-6]
+
+
+def test_energy_lost_equals_dissipated_work():
+    vf, y0 = _kicked(CONSERVATIVE[1:2] + CONSERVATIVE[3:] + ["operation.rpm=0.0"])  # mud damping on in the pipe
+    E, D, impacts = _run(vf, y0, 1e-8)
+    assert impacts > 20
+    assert E[-1] < 0.8 * E[0]  # the run really dissipates
+    balance = np.abs(E + D - E[0]).max() / E[0]
+    assert balance < 1e-4
+
+
+@pytest.fixture(scope="module")
+def coulomb_runs():
+    """DA, Coulomb bit, impactors off, with and without the torsional damper (8 s from rest)."""
+    out = {}
+    for key, extra in (("none", ["torsional_damper.enabled=false"]), ("damper", [])):
+        case = drilljax.load_case("da", ["impactors.enabled=false", "simulation.duration=8.0"] + extra)
+        out[key] = summary(case, simulate(case))
+    return out
+
+
+def test_da_coulomb_stick_slips_without_torsional_damper(coulomb_runs):
+    s = coulomb_runs["none"]
+    assert s["stick_slip"]
+    assert s["bit_rpm"]["min"] < 5.0  # the bit stops
+    assert 1.7 < s["bit_rpm"]["max"] / 91.0 < 2.5  # and overshoots to about twice the top-drive speed
+
+
+def test_torsional_damper_removes_stick_slip(coulomb_runs):
+    s = coulomb_runs["damper"]
+    assert not s["stick_slip"]
+    assert s["bit_rpm"]["min"] > 0.5 * 91.0
+
+
+def _short(case_name, extra, T=0.3):
+    return build(load_case_dict(case_name, ["simulation.start='rotating'", f"simulation.duration={T}",
+                                            f"simulation.window={T / 2}", "simulation.save_rate=2000.0"] + extra))
+
+
+def test_vmap_over_clearance_equals_loop():
+    # Tight tolerance and a short window: impacts are chaotic, so round-off differences between the
+    # batched and the single program would otherwise grow to the size of the solution.
+    case = _short("da", ["simulation.rtol=1e-10", "simulation.atol=1e-13"], T=0.1)
+    clearances = jnp.array([0.006, 0.008, 0.010])
+    f = jax.jit(lambda c: simulate(drilljax.replace(case, "impactors.clearance", c)).outputs["lateral"])
+    batch = jax.vmap(f)(clearances)
+    for i, c in enumerate(clearances):
+        np.testing.assert_allclose(batch[i], f(c), rtol=1e-6, atol=1e-9)
+    assert not np.allclose(batch[0], batch[2], atol=1e-6)  # the clearance matters
+
+
+def _smooth_metric(case):
+    """Mean squared whirl radius at D over the second half (mm^2), plus the bit-speed variance."""
+    res = simulate(case)
+    m = res.ts >= res.ts[-1] / 2
+    rows = {n: i for i, n in enumerate(res.nodes)}
+    r2 = jnp.sum(res.outputs["lateral"][:, rows[case.node("D")]] ** 2, -1)
+    w = res.outputs["bit_speed"]
+    return jnp.sum(jnp.where(m, r2, 0.0)) / m.sum() * 1e6 + jnp.var(jnp.where(m, w, jnp.mean(w)))
+
+
+# Each gradient is checked at a finite-difference step the smoothing resolves: the contact-onset
+# width is raised to 0.1 mm so that h = 8 um lies well inside it (at the default 1 um width a
+# step of 8 um straddles the kink and the difference quotient measures something else).
+GRAD_CASES = [
+    ("impactors.clearance", 0.008, 8e-6, 2e-2, 0.1,
+     ["smoothing.gap=1e-4", "smoothing.sliding_speed=0.1"]),
+    ("torsional_damper.inertia", 0.4, 4e-4, 1e-4, 0.3, ["impactors.enabled=false", "simulation.start='rest'"]),
+]
+
+
+@pytest.mark.parametrize("key, x0, h, rel, T, extra", GRAD_CASES)
+def test_grad_matches_finite_differences(key, x0, h, rel, T, extra):
+    case = _short("da", ["simulation.rtol=1e-10", "simulation.atol=1e-13"] + extra, T=T)
+    f = jax.jit(lambda x: _smooth_metric(drilljax.replace(case, key, x)))
+    g = float(jax.grad(f)(x0))
+    fd = float((f(x0 + h) - f(x0 - h)) / (2 * h))
+    assert np.isfinite(g) and g != 0.0
+    assert g == pytest.approx(fd, rel=rel)
+
+
+def test_results_file_reproduces_the_run(tmp_path):
+    from drilljax.cli import main
+    from drilljax.results import load_dataset
+
+    assert main(["simulate", "da", "--duration", "0.2", "--set", "simulation.start='rotating'",
+                 "--out", str(tmp_path / "run"), "--no-progress"]) == 0
+    ds = load_dataset(tmp_path / "run" / "result.nc")
+    assert set(ds["node"].values) >= {"B", "D"}
+    assert ds["lateral"].dims == ("time", "node", "axis")
+    (tmp_path / "again.toml").write_text(ds.attrs["case_toml"])
+    case = drilljax.load_case(tmp_path / "again.toml")
+    res = simulate(case)
+    np.testing.assert_allclose(np.asarray(res.outputs["lateral"]), ds["lateral"].values, rtol=1e-9, atol=1e-14)
+    assert float(amplitude(case, res, "D")) > 0
+
+
+@pytest.mark.parametrize("override, key", [
+    ("impactors.clearance=0.0", "impactors.clearance"),
+    ("impactors.clearance=-0.01", "impactors.clearance"),
+    ("impactors.friction=-0.4", "impactors.friction"),
+    ("impactors.masses=[31.8, 31.8]", "impactors.masses"),
+    ("torsional_damper.mass=-1.0", "torsional_damper.mass"),
+])
+def test_simulate_bad_input(tmp_path, capsys, override, key):
+    from drilljax.cli import main
+
+    out = tmp_path / "run"
+    assert main(["simulate", "da", "--set", override, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and key in err[0]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("duration", ["0", "-1"])
+def test_simulate_bad_duration(tmp_path, capsys, duration):
+    from drilljax.cli import main
+
+    out = tmp_path / "run"
+    assert main(["simulate", "da", "--duration", duration, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--duration" in err[0]
+    assert not out.exists()
+
+
+def test_simulate_json(capsys):
+    import json
+
+    from drilljax.cli import main
+
+    assert main(["simulate", "rob", "--duration", "0.3", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert set(s["amplitude_mm"]) == {"B", "C", "D"}
+    assert set(s["bit_rpm"]) == {"min", "max", "mean"}
+    assert isinstance(s["stick_slip"], bool) and isinstance(s["impacts"], int) and s["steps"] > 0
+
+
+def test_linear_orbit_matches_frequency_domain_response():
+    """Without impactors the string is linear: the simulated whirl orbit at B, C, D equals the
+    unbalance response of the full (unreduced) FE model solved in the frequency domain."""
+    from drilljax.assembly import V, W, assemble, free_dofs
+
+    case = drilljax.load_case("rob", ["impactors.enabled=false", "simulation.duration=3.0", "simulation.window=1.0"])
+    res = simulate(case)
+    mats = assemble(case)
+    free = free_dofs(case)
+    M, K, C, G = (np.asarray(mats[k])[np.ix_(free, free)] for k in ("mass", "stiffness", "damping", "gyroscopic"))
+    w = float(case.spin)
+    pos = {d: i for i, d in enumerate(free)}
+    F = np.zeros(len(free), complex)
+    d = case.node("D")
+    me = float(case.unbalance.mass * case.unbalance.eccentricity)
+    F[pos[6 * d + V]], F[pos[6 * d + W]] = me * w**2, -1j * me * w**2
+    X = np.linalg.solve(K - w**2 * M + 1j * w * (C + w * G), F)
+    for p in "BCD":
+        n = case.node(p)
+        expected = abs(X[pos[6 * n + V]])
+        assert float(amplitude(case, res, p)) == pytest.approx(expected, rel=0.01)  # modal truncation < 1 %
+
+
+def test_failed_solve_is_reported_and_writes_nothing(tmp_path, capsys):
+    from drilljax.cli import main
+
+    out = tmp_path / "run"
+    code = main(["simulate", "da", "--duration", "0.5", "--set", "simulation.max_steps=20", "--out", str(out),
+                 "--no-progress"])
+    assert code == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "maximum number of solver steps" in err[0]
+    assert not out.exists()
+
+
+def test_convergence_under_refinement():
+    """ROB with impactors: each numerical refinement moves every metric by less than 1 %."""
+    from drilljax.convergence import study
+
+    rows = study("rob", ["simulation.duration=4.0", "simulation.window=1.5"])
+    assert len(rows) == 9
+    for r in rows[1:]:
+        assert r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
+
+
+@pytest.mark.parametrize("case_name, point, extra", [
+    ("rob", "B", []),
+    ("rob", "C", []),
+    ("da", "D", ["simulation.duration=6.0"]),
+])
+def test_impactors_reduce_whirl_at_critical_speed(case_name, point, extra):
+    base = ["simulation.duration=8.0"] + extra
+    amp = {}
+    for on in (True, False):
+        case = drilljax.load_case(case_name, base + [f"impactors.enabled={'true' if on else 'false'}"])
+        amp[on] = float(amplitude(case, simulate(case), point))
+    assert amp[True] < 0.95 * amp[False]  # measured: B -7 %, C -10 %, D -39 % (8 s)
