@@ -9,16 +9,26 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
 from importlib import resources
 from pathlib import Path
 
 import jax.numpy as jnp
 import tomli_w
+import tomllib
 
 from .case import (
-    Bit, Case, CrossCoupling, Impactors, Lumped, Operation, Section, Simulation, Smoothing, Spring,
-    TorsionalDamper, Unbalance,
+    Bit,
+    Case,
+    CrossCoupling,
+    Impactors,
+    Lumped,
+    Operation,
+    Section,
+    Simulation,
+    Smoothing,
+    Spring,
+    TorsionalDamper,
+    Unbalance,
 )
 from .schema import ARRAY_TABLES, NAMED_TABLES, SCHEMA, SECTION, Key
 
@@ -266,7 +276,8 @@ def build(c: dict) -> Case:
         torsional_damper=TorsionalDamper(**{k: f(v) for k, v in td.items() if k != "enabled"},
                                          enabled=td["enabled"]),
         operation=Operation(rpm=f(op["rpm"]), wob=f(op["wob"]), condition=op["condition"]),
-        bit=Bit(static_torque=f(bit["static_torque"]), torque_per_wob=f(bit["torque_per_wob"]), sliding_ratio=f(bit["sliding_ratio"]),
+        bit=Bit(static_torque=f(bit["static_torque"]), torque_per_wob=f(bit["torque_per_wob"]),
+                sliding_ratio=f(bit["sliding_ratio"]),
                 stribeck_lambda=f(bit["stribeck_lambda"]), model=bit["model"]),
         cross_coupling=CrossCoupling(kxy=f(c["cross_coupling"]["kxy"]),
                                      points=tuple(c["cross_coupling"]["points"])),

@@ -30,7 +30,8 @@ def _positive_range(lo, hi, flag):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="drilljax", description="Drillstring lateral-torsional vibration with impact and torsional dampers.")
+    p = _Parser(prog="drilljax",
+                description="Drillstring lateral-torsional vibration with impact and torsional dampers.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     c = sub.add_parser("case", help="list or print cases")
@@ -66,7 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     r = sub.add_parser("reproduce", help="run the paper's cases and write figures and a comparison table")
-    r.add_argument("--out", metavar="DIR", default="drilljax-reproduce", help="output folder (default drilljax-reproduce)")
+    r.add_argument("--out", metavar="DIR", default="drilljax-reproduce",
+                   help="output folder (default drilljax-reproduce)")
     r.add_argument("--quick", action="store_true", help="short runs (3 s) for a fast check of the whole pipeline")
     r.add_argument("--json", action="store_true", help="print the comparison table as JSON")
     return p

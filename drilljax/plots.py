@@ -42,10 +42,10 @@ def mode_shapes(entries: list[dict], points: dict[str, float], title: str, path)
         s = e["shape"]
         axes[0].plot(s["lateral"], s["depth_m"], marker=".", label=label)
         axes[1].plot(s["torsional"], s["depth_m"], marker=".", label=label)
-    for ax, xl in zip(axes, ("lateral deflection (normalised)", "torsion (normalised)")):
+    for ax, xl in zip(axes, ("lateral deflection (normalised)", "torsion (normalised)"), strict=True):
         ax.set_xlabel(xl)
         ax.axvline(0, color="0.6", lw=0.5)
-        for name, depth in points.items():
+        for depth in points.values():
             ax.axhline(depth, color="0.8", lw=0.5, ls="--")
         ax.grid(alpha=0.3)
     for name, depth in points.items():

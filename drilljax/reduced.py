@@ -27,7 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from .assembly import NODE_DOFS, PHI, V, W, assemble, collar_stations, free_dofs
+from .assembly import NODE_DOFS, PHI, V, assemble, collar_stations
 from .case import Case
 from .modal import _sub, blocks, generalized_eigh
 

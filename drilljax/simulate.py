@@ -32,7 +32,8 @@ class Result(eqx.Module):
     ``lateral_velocity`` (t, nodes, 2) m/s at the reduced model's nodes (see
     `nodes`), ``bit_speed``, ``collar_speed`` (at the unbalance point) and
     ``damper_speed`` (t,) rad/s, ``impactor_rel`` (t, ni, 2) m and
-    ``impactor_rel_velocity`` (t, ni, 2) m/s relative to the collar, ``contact`` (t, ni) 0/1, ``contact_force`` (t, ni) N, ``dissipated`` (t,) J, ``energy`` (t,) J
+    ``impactor_rel_velocity`` (t, ni, 2) m/s relative to the collar, ``contact``
+    (t, ni) 0/1, ``contact_force`` (t, ni) N, ``dissipated`` (t,) J, ``energy`` (t,) J
     (`VectorField.energy`).
     """
 
