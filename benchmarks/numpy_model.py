@@ -1,0 +1,222 @@
+r"""A plain-NumPy port of `drilljax.dynamics.VectorField.__call__` on a flat state vector.
+
+It exists to drive SciPy's `solve_ivp` with the same right-hand side as the JAX
+model (see `benchmarks/bench_simulate.py`) and as an independent reading of the
+physics (checked against JAX in `tests/test_numpy_model.py`). Nothing here calls
+JAX: the parameters are copied once, with ``np.asarray``, from a built
+`VectorField`, and every force law is written out again in NumPy, vectorised over
+the impactors.
+
+Flat state layout (that of ``jax.flatten_util.ravel_pytree(initial_state(vf, ...))``,
+i.e. the `State` fields in declaration order, each C-ravelled), with
+``n = 2 n_lat + n_tor`` and ``ni`` impactors:
+
+====================  ==========  =====================================
+slice                 size        meaning
+====================  ==========  =====================================
+q                     n           modal coordinates ``[q_v, q_w, q_t]``
+qd                    n           their rates
+imp_pos               2 ni        impactor centre (y, z), row-major (ni, 2)
+imp_vel               2 ni        its velocity
+imp_spin              ni          impactor absolute spin, rad/s
+damper_speed          1           torsional damper absolute speed, rad/s
+dissipated            1           energy dissipated so far, J
+====================  ==========  =====================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+# --- smoothing (drilljax.smoothing) -------------------------------------------------------------
+
+
+def smooth_sign(x, width):
+    """``tanh(x / width)``."""
+    return np.tanh(x / width)
+
+
+def smooth_abs(x, width):
+    """``sqrt(x^2 + width^2) - width``."""
+    return np.sqrt(x * x + width * width) - width
+
+
+def smooth_ramp(x, width):
+    """``width * softplus(x / width)``, softplus evaluated stably as ``logaddexp(x, 0)`` (as JAX does)."""
+    return width * np.logaddexp(x / width, 0.0)
+
+
+# --- force laws (drilljax.contact, drilljax.bit) ------------------------------------------------
+
+
+def _dot2(a, b):
+    """Row-wise dot product of two (ni, 2) arrays."""
+    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
+
+
+def impact_forces(rel_pos, rel_vel, collar_speed, impactor_speed, clearance, k, alpha, friction,
+                  r_impactor, r_housing, gap_width, speed_width, normal_width=1e-2):
+    """Hertz + Hunt–Crossley (along the full relative velocity) + tanh friction, per impactor.
+
+    `rel_pos`, `rel_vel`: (ni, 2) impactor relative to its collar station; speeds (ni,).
+    Returns ``(force_on_collar (ni, 2), torque_on_collar (ni,), torque_on_impactor (ni,),
+    penetration delta_s (ni,))``; the force on each impactor is ``-force_on_collar``.
+    """
+    d2 = _dot2(rel_pos, rel_pos)
+    centred = d2 == 0.0
+    d_safe = np.sqrt(np.where(centred, 1.0, d2))
+    dist = np.where(centred, 0.0, d_safe)
+    n = np.where(centred[:, None], 0.0, rel_pos / d_safe[:, None])  # unit vector collar -> impactor
+    t = np.stack([-n[:, 1], n[:, 0]], axis=-1)
+
+    delta = dist - clearance
+    delta_s = smooth_ramp(delta, gap_width)
+    elastic = k * delta_s**1.5  # Hertz, N
+    damping = 1.5 * alpha * elastic  # Hunt–Crossley c, N s/m
+    v_n = _dot2(rel_vel, n)
+    normal = elastic * smooth_ramp(1.0 + 1.5 * alpha * v_n, normal_width)  # friction's normal load, clipped >= 0
+
+    slip = collar_speed * r_housing - impactor_speed * r_impactor - _dot2(rel_vel, t)
+    tangential = friction * normal * smooth_sign(slip, speed_width)  # along t on the impactor
+
+    force_on_collar = elastic[:, None] * n + damping[:, None] * rel_vel - tangential[:, None] * t
+    return force_on_collar, -r_housing * tangential, r_impactor * tangential, delta_s
+
+
+def coulomb_torque(omega, static_torque, sliding_ratio, speed_width, decay_speed):
+    t_sld = sliding_ratio * static_torque
+    excess = (static_torque - t_sld) * np.exp(-smooth_abs(omega, speed_width) / decay_speed)
+    return -smooth_sign(omega, speed_width) * (t_sld + excess)
+
+
+def stribeck_torque(omega, static_torque, lam, speed_width):
+    return -static_torque / (1.0 + lam * smooth_abs(omega, speed_width)) * smooth_sign(omega, speed_width)
+
+
+def bit_torque(model, omega, static_torque, sliding_ratio, lam, speed_width, decay_speed):
+    if model == "coulomb":
+        return coulomb_torque(omega, static_torque, sliding_ratio, speed_width, decay_speed)
+    if model == "stribeck":
+        return stribeck_torque(omega, static_torque, lam, speed_width)
+    if model == "none":
+        return 0.0 * omega
+    raise ValueError(f"unknown bit torque model {model!r}")
+
+
+def damper_coupling_torque(relative_speed, damping, friction_torque, speed_width):
+    """Torque of the damper on the collar base, ``c_M rel + T_A tanh(rel / w)``, rel = damper - bit speed."""
+    return damping * relative_speed + friction_torque * smooth_sign(relative_speed, speed_width)
+
+
+# --- the vector field ---------------------------------------------------------------------------
+
+_SCALARS = ("spin", "clearance", "k_contact", "alpha", "friction", "r_impactor", "r_housing",
+            "damper_inertia", "damper_damping", "damper_friction_torque", "bit_static", "bit_ratio",
+            "bit_lambda", "unbalance_me", "gap_width", "sliding_width", "angular_width", "coulomb_decay")
+_MODAL = ("lam_lat", "lam_tor", "c_lat", "c_tor", "gyro", "kc", "f0_per_spin", "lat_rows", "tor_rows")
+
+
+@dataclass
+class NumpyVectorField:
+    """``dy/dt`` of the flat state, in NumPy; build it with `from_vector_field`."""
+
+    p: dict  # float parameters (scalars and modal matrices) as NumPy
+    n_lat: int
+    n_tor: int
+    n_imp: int
+    station_rows: np.ndarray
+    bit_row: int
+    unbalance_row: int
+    bit_model: str
+    damper_enabled: bool
+
+    def __post_init__(self):
+        # JAX scatters the contact loads with .at[rows].add; with distinct rows (one impactor per
+        # collar station) plain fancy-index assignment is the same sum and much cheaper than np.add.at.
+        assert len(set(self.station_rows.tolist())) == len(self.station_rows), "station rows must be distinct"
+        n, ni = 2 * self.n_lat + self.n_tor, self.n_imp
+        edges = np.cumsum([0, n, n, 2 * ni, 2 * ni, ni, 1, 1]).tolist()
+        self._slices = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+    @classmethod
+    def from_vector_field(cls, vf) -> NumpyVectorField:
+        p = {k: float(np.asarray(getattr(vf, k))) for k in _SCALARS}
+        p.update({k: np.array(getattr(vf.model, k), dtype=np.float64) for k in _MODAL})
+        p["imp_mass"] = np.array(vf.imp_mass, dtype=np.float64)
+        p["imp_inertia"] = np.array(vf.imp_inertia, dtype=np.float64)
+        return cls(p, int(vf.n_lat), int(vf.n_tor), int(vf.n_imp), np.asarray(vf.station_rows, dtype=int),
+                   int(vf.bit_row), int(vf.unbalance_row), str(vf.bit_model), bool(vf.damper_enabled))
+
+    @property
+    def size(self) -> int:
+        return 2 * (2 * self.n_lat + self.n_tor) + 5 * self.n_imp + 2
+
+    def unpack(self, y):
+        """``(q, qd, imp_pos (ni, 2), imp_vel (ni, 2), imp_spin, damper_speed, dissipated)`` (views of `y`)."""
+        q, qd, ip, iv, spin, dmp, dis = (y[s] for s in self._slices)
+        return q, qd, ip.reshape(-1, 2), iv.reshape(-1, 2), spin, dmp[0], dis[0]
+
+    def __call__(self, t, y):
+        p, nl = self.p, self.n_lat
+        q, qd, imp_pos, imp_vel, imp_spin, damper_speed, _ = self.unpack(np.asarray(y, dtype=np.float64))
+        qv, qw, qt = q[:nl], q[nl:2 * nl], q[2 * nl:]
+        dv, dw, dt_ = qd[:nl], qd[nl:2 * nl], qd[2 * nl:]
+        L, T = p["lat_rows"], p["tor_rows"]
+        spin, rows = p["spin"], self.station_rows
+
+        # Motion of the force nodes: (nodes, 2) lateral position/velocity, (nodes,) twist and its rate.
+        pos = np.stack([L @ qv, L @ qw], axis=-1)
+        vel = np.stack([L @ dv, L @ dw], axis=-1)
+        twist, twist_rate = T @ qt, T @ dt_
+        st_pos, st_vel = pos[rows], vel[rows]
+        st_speed = spin + twist_rate[rows]
+
+        # Impactor contact at each collar station.
+        rel_pos = imp_pos - st_pos
+        f_col, t_col, t_imp, delta_s = impact_forces(
+            rel_pos, imp_vel - st_vel, st_speed, imp_spin, p["clearance"], p["k_contact"], p["alpha"],
+            p["friction"], p["r_impactor"], p["r_housing"], p["gap_width"], p["sliding_width"])
+        f_imp = -f_col
+
+        # Bit, damper, unbalance (at the collar's own angle: rigid rotation plus twist).
+        bit_speed = spin + twist_rate[self.bit_row]
+        tob = bit_torque(self.bit_model, bit_speed, p["bit_static"], p["bit_ratio"], p["bit_lambda"],
+                         p["angular_width"], p["coulomb_decay"])
+        rel_damper = damper_speed - bit_speed
+        if self.damper_enabled:
+            damper = damper_coupling_torque(rel_damper, p["damper_damping"], p["damper_friction_torque"],
+                                            p["angular_width"])
+        else:
+            damper = 0.0
+        angle = spin * t + twist[self.unbalance_row]
+        w = spin + twist_rate[self.unbalance_row]
+        unb_y, unb_z = p["unbalance_me"] * w**2 * np.cos(angle), p["unbalance_me"] * w**2 * np.sin(angle)
+
+        # Loads at the model's nodes.
+        F = np.zeros((L.shape[0], 2))
+        F[rows] += f_col
+        F[self.unbalance_row, 0] += unb_y
+        F[self.unbalance_row, 1] += unb_z
+        Tq = np.zeros(L.shape[0])
+        Tq[rows] += t_col
+        Tq[self.bit_row] += tob + damper
+
+        c_lat, c_tor, g, kc, lam = p["c_lat"], p["c_tor"], p["gyro"], p["kc"], p["lam_lat"]
+        av = -lam * qv - c_lat @ dv - spin * (g @ dw) - kc @ qw + L.T @ F[:, 0]
+        aw = -lam * qw - c_lat @ dw + spin * (g @ dv) + kc @ qv + L.T @ F[:, 1]
+        at = -p["lam_tor"] * qt - c_tor @ dt_ + spin * p["f0_per_spin"] + T.T @ Tq
+
+        # Dissipated power: mud, non-conservative contact part (Hertz part excluded), damper coupling.
+        r = np.sqrt(_dot2(rel_pos, rel_pos) + 1e-300)
+        el = (p["k_contact"] * delta_s**1.5 / r)[:, None] * rel_pos  # Hertz force on the collar
+        p_contact = (np.vdot(f_col - el, st_vel) + np.vdot(f_imp + el, imp_vel)
+                     + t_col @ st_speed + t_imp @ imp_spin)
+        p_mud = dv @ c_lat @ dv + dw @ c_lat @ dw + dt_ @ c_tor @ dt_
+        dissipation = p_mud - p_contact + damper * rel_damper
+
+        acc_imp = f_imp / p["imp_mass"][:, None]
+        spin_imp = t_imp / p["imp_inertia"]
+        dmp = -damper / p["damper_inertia"] if self.damper_enabled else 0.0
+        return np.concatenate([qd, av, aw, at, imp_vel.ravel(), acc_imp.ravel(), spin_imp, [dmp, dissipation]])
