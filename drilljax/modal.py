@@ -51,11 +51,40 @@ def _sub(A, idx_r, idx_c=None):
     return A[np.ix_(idx_r, idx_c)]
 
 
+def cholesky(A):
+    """Lower Cholesky factor of a symmetric positive-definite matrix, in plain jax.numpy.
+
+    NaN where ``A`` is not positive definite (as LAPACK's). Written as a loop of
+    vector operations rather than calling LAPACK's ``potrf`` because jaxlib 0.10's
+    batched CPU Cholesky can deadlock its two-thread pool under `vmap` (seen on
+    2-core machines); for the ~100x100 blocks here the loop costs well under 1 ms.
+    """
+    n = A.shape[0]
+    idx = jnp.arange(n)
+
+    def column(j, L):
+        d = jnp.sqrt(A[j, j] - L[j] @ L[j])
+        col = (A[:, j] - L @ L[j]) / d
+        return L.at[:, j].set(jnp.where(idx > j, col, jnp.where(idx == j, d, 0.0)))
+
+    return jax.lax.fori_loop(0, n, column, jnp.zeros_like(A))
+
+
+def lower_inverse(L):
+    """Inverse of a lower-triangular matrix by forward substitution (plain jax.numpy)."""
+    n = L.shape[0]
+    eye = jnp.eye(n, dtype=L.dtype)
+
+    def row(i, X):
+        return X.at[i].set((eye[i] - L[i] @ X) / L[i, i])
+
+    return jax.lax.fori_loop(0, n, row, jnp.zeros_like(L))
+
+
 def generalized_eigh(K, M):
     """Eigenpairs of ``K x = w^2 M x`` (symmetric K, positive-definite M), ascending,
     eigenvectors mass-normalised (``X^T M X = I``)."""
-    L = jnp.linalg.cholesky(M)
-    Linv = jax.scipy.linalg.solve_triangular(L, jnp.eye(M.shape[0]), lower=True)
+    Linv = lower_inverse(cholesky(M))
     A = Linv @ K @ Linv.T
     lam, Y = jnp.linalg.eigh(0.5 * (A + A.T))
     return lam, Linv.T @ Y
@@ -120,7 +149,7 @@ def _pencil_eigh(K, B):
         order = jnp.argsort(lam)
         return lam[order], (Y / jnp.sqrt(jnp.abs(mu)))[:, order]
 
-    definite = jnp.all(jnp.isfinite(jnp.linalg.cholesky(B)))
+    definite = jnp.all(jnp.isfinite(cholesky(B)))
     return jax.lax.cond(definite, lambda: generalized_eigh(K, B), reciprocal)
 
 
@@ -243,9 +272,8 @@ def _complex_modes(case, rpm, method, n_lateral, n_torsional, n_axial) -> Modes:
         grp[[pos[int(d)] for d in idx]] = g
     if method == "reduced":
         T, groups = _basis(case, mats, n_lateral, n_torsional, n_axial)
-        Mr = T.T @ M @ T
         Kr, Dr = T.T @ (K + Kc) @ T, T.T @ (C + spin * G) @ T
-        Minv = jnp.linalg.inv(Mr)
+        Minv = jnp.eye(T.shape[1])  # the basis is mass-normalised block by block
     elif method == "full":
         T, groups = None, grp
         Kr, Dr = K + Kc, C + spin * G
