@@ -104,6 +104,7 @@ def figures(results: dict, out: Path) -> list[Path]:
             ax[0, j].set_title(lab, fontsize=9)
         for a in ax.flat:
             a.grid(alpha=0.3)
+        fig.subplots_adjust(wspace=0.35)
         fig.suptitle(title)
         path = out / f"{stem}.png"
         save(fig, path)
