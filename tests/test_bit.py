@@ -58,7 +58,7 @@ def test_coulomb_peak_approaches_static_torque():
         assert 0 < deficits[-1] < r * np.log(1 / r)  # the docstring's O(r ln(1/r))
     assert np.all(np.diff(deficits) < 0)
     # Away from zero speed the excess decays to T_sld on the scale decay_speed.
-    assert -coulomb(3 * DECAY, w=1e-4 * DECAY) == pytest.approx(T_STT * (RATIO + (1 - RATIO) * np.exp(-3)), rel=1e-3)
+    assert -float(coulomb(3 * DECAY, w=1e-4 * DECAY)) == pytest.approx(T_STT * (RATIO + (1 - RATIO) * np.exp(-3)), rel=1e-3)
 
 
 def test_convergence_to_nonsmooth_laws():
@@ -80,7 +80,7 @@ def test_gradients_finite_at_zero_speed():
         g = jax.grad(law)(0.0)
         assert np.isfinite(g) and (g > 0 if law is damper else g < 0)
     g0 = jax.grad(coulomb)(0.0)
-    assert g0 == pytest.approx(-T_STT / W, rel=1e-12)  # the tanh slope: stiff, but finite
+    assert float(g0) == pytest.approx(-T_STT / W, rel=1e-12)  # the tanh slope: stiff, but finite
     # Gradients with respect to the parameters, everywhere including omega = 0.
     g_c = jax.grad(lambda p, w: coulomb_torque(w, p[0], p[1], speed_width=p[2], decay_speed=p[3]))
     g_s = jax.grad(lambda p, w: stribeck_torque(w, p[0], p[1], speed_width=p[2]))
@@ -92,7 +92,7 @@ def test_gradients_finite_at_zero_speed():
         for omega in [2e-3, 0.04, 1.3]:
             h = 1e-7
             fd = (law(omega + h) - law(omega - h)) / (2 * h)
-            assert jax.grad(law)(omega) == pytest.approx(fd, rel=1e-6, abs=1e-5)  # FD round-off ~2e-6
+            assert float(jax.grad(law)(omega)) == pytest.approx(float(fd), rel=1e-6, abs=1e-5)  # FD round-off ~2e-6
 
 
 def test_bit_torque_dispatch_jit_vmap():

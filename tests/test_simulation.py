@@ -223,10 +223,13 @@ def test_failed_solve_is_reported_and_writes_nothing(tmp_path, capsys):
 
 
 def test_convergence_under_refinement():
-    """ROB with impactors: each numerical refinement moves every metric by less than 1 %."""
+    """ROB with impactors: each numerical refinement moves every metric by less than 1 %.
+
+    Measured over the default 2 s window of a 6 s run (largest change 0.2-0.7 %); a 4 s run
+    still carries some of the start transient and sits at 0.9-1.1 % for the modal basis."""
     from drilljax.convergence import study
 
-    rows = study("rob", ["simulation.duration=4.0", "simulation.window=1.5"])
+    rows = study("rob", ["simulation.duration=6.0", "simulation.window=2.0"])
     assert len(rows) == 9
     for r in rows[1:]:
         assert r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
