@@ -314,10 +314,15 @@ def load_case(source: str | Path, overrides: tuple[str, ...] | list[str] = ()) -
     return build(load_case_dict(source, overrides))
 
 
+def _drop_none(x):
+    """TOML has no null: unset derived values (e.g. `unbalance.mass`) are left out."""
+    if isinstance(x, dict):
+        return {k: _drop_none(v) for k, v in x.items() if v is not None}
+    if isinstance(x, list):
+        return [_drop_none(v) for v in x]
+    return x
+
+
 def to_toml(c: dict) -> str:
     """A resolved case dict as TOML text (the input of a reproducible run)."""
-    clean = {k: v for k, v in c.items() if v is not None}
-    clean = copy.deepcopy(clean)
-    for k in ("unbalance",):
-        clean[k] = {kk: vv for kk, vv in clean[k].items() if vv is not None}
-    return tomli_w.dumps(clean)
+    return tomli_w.dumps(_drop_none(c))

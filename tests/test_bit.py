@@ -58,7 +58,8 @@ def test_coulomb_peak_approaches_static_torque():
         assert 0 < deficits[-1] < r * np.log(1 / r)  # the docstring's O(r ln(1/r))
     assert np.all(np.diff(deficits) < 0)
     # Away from zero speed the excess decays to T_sld on the scale decay_speed.
-    assert -float(coulomb(3 * DECAY, w=1e-4 * DECAY)) == pytest.approx(T_STT * (RATIO + (1 - RATIO) * np.exp(-3)), rel=1e-3)
+    expected = T_STT * (RATIO + (1 - RATIO) * np.exp(-3))
+    assert -float(coulomb(3 * DECAY, w=1e-4 * DECAY)) == pytest.approx(expected, rel=1e-3)
 
 
 def test_convergence_to_nonsmooth_laws():
