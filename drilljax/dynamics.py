@@ -27,8 +27,6 @@ from .case import Case
 from .contact import contact_stiffness, impact_forces
 from .reduced import ReducedModel, reduce
 
-RPM = 2.0 * np.pi / 60.0
-
 
 class State(eqx.Module):
     q: Float[Array, " n"]  # modal coordinates [q_v, q_w, q_t]
@@ -43,6 +41,9 @@ class State(eqx.Module):
 class Forces(eqx.Module):
     """Everything the vector field computes at one state (also used for outputs)."""
 
+    lateral: Array  # (rows, 2) lateral displacement at the reduced model's nodes
+    lateral_velocity: Array  # (rows, 2)
+    twist_rate: Array  # (rows,) twist rate relative to the rigid rotation
     station_pos: Array  # (ns, 2) collar lateral position at each station
     station_vel: Array
     station_speed: Array  # (ns,) absolute collar rotation speed
@@ -87,6 +88,11 @@ class VectorField(eqx.Module):
     damper_enabled: bool = eqx.field(static=True)
 
     @property
+    def rows(self) -> np.ndarray:
+        """Row of each impactor's collar station in the reduced model's node list."""
+        return np.asarray(self.station_rows, dtype=int)
+
+    @property
     def n_imp(self) -> int:
         return int(self.imp_mass.shape[0])
 
@@ -100,7 +106,7 @@ class VectorField(eqx.Module):
 
     def forces(self, t, y: State) -> Forces:
         pos, vel, twist, twist_rate = self.string_motion(y)
-        rows = np.asarray(self.station_rows, dtype=int)
+        rows = self.rows
         st_pos, st_vel = pos[rows], vel[rows]
         st_speed = self.spin + twist_rate[rows]
         rel_pos = y.imp_pos - st_pos
@@ -120,12 +126,12 @@ class VectorField(eqx.Module):
         angle = self.spin * t + twist[self.unbalance_row]
         w = self.spin + twist_rate[self.unbalance_row]
         unb = self.unbalance_me * w**2 * jnp.stack([jnp.cos(angle), jnp.sin(angle)])
-        return Forces(st_pos, st_vel, st_speed, rel_pos, c, bit_speed, tob, damper, unb)
+        return Forces(pos, vel, twist_rate, st_pos, st_vel, st_speed, rel_pos, c, bit_speed, tob, damper, unb)
 
     def __call__(self, t, y: State, args=None) -> State:
         m, nl = self.model, self.n_lat
         f = self.forces(t, y)
-        rows = np.asarray(self.station_rows, dtype=int)
+        rows = self.rows
         n_rows = m.lat_rows.shape[0]
         # Lateral and torsional loads at the model's nodes.
         F = jnp.zeros((n_rows, 2)).at[rows].add(f.contact["force_on_collar"])

@@ -9,12 +9,11 @@ window; stick-slip is flagged when the bit speed in that window falls below
 from __future__ import annotations
 
 import jax.numpy as jnp
-import numpy as np
 
 from .case import Case
+from .modal import RPM
 from .simulate import Result
 
-RPM = 2.0 * np.pi / 60.0
 REPORTED_POINTS = ("B", "C", "D")
 
 

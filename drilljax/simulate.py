@@ -51,12 +51,11 @@ class Result(eqx.Module):
 
 def observe(vf: VectorField, t, y: State) -> dict:
     f = vf.forces(t, y)
-    pos, vel, _, twist_rate = vf.string_motion(y)
     delta = jnp.sqrt(jnp.sum(f.rel_pos**2, -1)) - vf.clearance
     rel_vel = y.imp_vel - f.station_vel
     return dict(
-        lateral=pos, lateral_velocity=vel, bit_speed=f.bit_speed, impactor_rel_velocity=rel_vel,
-        collar_speed=vf.spin + twist_rate[vf.unbalance_row],
+        lateral=f.lateral, lateral_velocity=f.lateral_velocity, bit_speed=f.bit_speed,
+        impactor_rel_velocity=rel_vel, collar_speed=vf.spin + f.twist_rate[vf.unbalance_row],
         damper_speed=y.damper_speed, impactor_rel=f.rel_pos,
         contact=(delta > 0).astype(float), contact_force=f.contact["normal_force"],
         dissipated=y.dissipated, energy=vf.energy(y),
