@@ -79,23 +79,31 @@ def solve(vf: VectorField, y0: State, t0: float, t1: float, ts, *, rtol: float, 
     )
 
 
-def time_grid(case: Case, duration: float | None = None) -> np.ndarray:
+def time_grid(case: Case, duration: float | None = None, window_only: bool = False) -> np.ndarray:
+    """Output times: ``save_rate`` Hz over the run, or only over its final window."""
     T = case.simulation.duration if duration is None else duration
     n = int(round(T * case.simulation.save_rate)) + 1
-    return np.linspace(0.0, T, n)
+    ts = np.linspace(0.0, T, n)
+    if window_only:
+        ts = ts[ts >= T - min(case.simulation.window, T) - 1e-12]
+    return ts
 
 
 def simulate(case: Case, duration: float | None = None, *, y0: State | None = None,
-             progress: bool = False, adjoint=None) -> Result:
+             progress: bool = False, adjoint=None, window_only: bool = False) -> Result:
     """Simulate a case from rest (or from `y0`) for `duration` s (default: the case's).
+
+    With ``window_only=True`` outputs are saved over the final window only (all the
+    metrics need), which keeps batches (`jax.vmap`) and gradients light.
 
     **Returns:** a `Result`; check ``result.ok`` (or call `check`) before use.
     """
     vf = build_vector_field(case)
     y0 = initial_state(vf, case.simulation.start) if y0 is None else y0
-    ts = time_grid(case, duration)
+    ts = time_grid(case, duration, window_only)
     sim = case.simulation
-    sol = solve(vf, y0, 0.0, float(ts[-1]), jnp.asarray(ts), rtol=sim.rtol, atol=sim.atol,
+    t1 = float(case.simulation.duration if duration is None else duration)
+    sol = solve(vf, y0, 0.0, t1, jnp.asarray(ts), rtol=sim.rtol, atol=sim.atol,
                 max_steps=sim.max_steps, solver=sim.solver, progress=progress, adjoint=adjoint)
     outputs, final = sol.ys
     return Result(ts=jnp.asarray(ts), outputs=outputs, final=jax.tree.map(lambda x: x[-1], final),

@@ -1,0 +1,43 @@
+"""Random initial conditions for ensembles (response curves, stochastic gradients, sweeps).
+
+Impacting motion is chaotic: a metric over a finite window depends on where the
+impactors start. An ensemble runs each design from the same set of random
+starts (common random numbers), so that differences between designs are not
+swamped by differences between starts.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from .dynamics import State, VectorField, initial_state
+
+
+def random_initial_state(vf: VectorField, key, start: str = "rest", spread: float = 0.9) -> State:
+    """The case's starting state with every impactor moved to a random point of its cup.
+
+    Each impactor's centre is drawn uniformly from the disc of radius
+    ``spread * clearance`` around its collar station (so it starts out of contact)
+    and given a random lateral velocity relative to the collar of up to
+    ``spread * clearance * spin``. With no impactors this is `initial_state`.
+    """
+    y = initial_state(vf, start)
+    ni = vf.n_imp
+    if ni == 0:
+        return y
+    k_r, k_a, k_v, k_b = jax.random.split(key, 4)
+    radius = spread * vf.clearance * jnp.sqrt(jax.random.uniform(k_r, (ni,)))
+    angle = 2 * jnp.pi * jax.random.uniform(k_a, (ni,))
+    offset = radius[:, None] * jnp.stack([jnp.cos(angle), jnp.sin(angle)], -1)
+    speed = spread * vf.clearance * vf.spin * jnp.sqrt(jax.random.uniform(k_v, (ni,)))
+    heading = 2 * jnp.pi * jax.random.uniform(k_b, (ni,))
+    dv = speed[:, None] * jnp.stack([jnp.cos(heading), jnp.sin(heading)], -1)
+    f = vf.forces(0.0, y)
+    return State(q=y.q, qd=y.qd, imp_pos=f.station_pos + offset, imp_vel=f.station_vel + dv,
+                 imp_spin=y.imp_spin, damper_speed=y.damper_speed, dissipated=y.dissipated)
+
+
+def ensemble_keys(seed: int, n: int):
+    """``n`` keys for the random starts of an ensemble; the same seed gives the same starts."""
+    return jax.random.split(jax.random.PRNGKey(seed), n)

@@ -1,0 +1,145 @@
+"""Design objectives: named, documented scalar functions of a simulation.
+
+Each objective maps ``(case, result)`` to one number to be made small, computed
+from the outputs over the final window (``simulation.window`` s), in SI units.
+All are jax functions, so they work under `jax.jit`, `jax.vmap` and `jax.grad`.
+
+=====================  ====  ==================================================
+name                   unit  meaning
+=====================  ====  ==================================================
+``whirl_rms``          m     RMS radial displacement of a point over the window
+``whirl_peak``         m     largest radial displacement of a point (the amplitude)
+``stick_slip``         -     RMS of ``(bit speed - top-drive speed) / top-drive speed``
+``bit_speed_range``    -     ``(max - min) bit speed / top-drive speed``
+``contact_force_peak`` N     largest impactor normal force over the window
+=====================  ====  ==================================================
+
+`robust` turns any of them into a mean or worst case over a set of operating
+points (rpm or WOB), `evaluate` runs a case and applies one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+
+from .case import Case, replace
+from .dynamics import build_vector_field
+from .ensemble import random_initial_state
+from .metrics import REPORTED_POINTS, amplitude, bit_speed_stats, point_rows, rms_radius, window_mask
+from .simulate import Result, simulate
+
+
+@dataclass(frozen=True)
+class Objective:
+    """A named objective; ``fn(case, result) -> scalar``."""
+
+    name: str
+    unit: str
+    doc: str
+    fn: Callable = None  # type: ignore[assignment]
+    point: str | None = None
+
+    def __call__(self, case: Case, result: Result):
+        return self.fn(case, result)
+
+
+def _stick_slip(case, result):
+    w = result.outputs["bit_speed"]
+    m = window_mask(case, result)
+    rel = (w - case.spin) / case.spin
+    return jnp.sqrt(jnp.sum(jnp.where(m, rel**2, 0.0)) / jnp.sum(m))
+
+
+def _bit_range(case, result):
+    lo, hi, _ = bit_speed_stats(case, result)
+    return (hi - lo) / case.spin
+
+
+def _contact_peak(case, result):
+    f = result.outputs["contact_force"]
+    m = window_mask(case, result)
+    if f.shape[-1] == 0:
+        return jnp.zeros(())
+    return jnp.max(jnp.where(m[:, None], f, 0.0))
+
+
+_DOCS = {
+    "whirl_rms": ("m", "RMS radial displacement of a point over the final window"),
+    "whirl_peak": ("m", "largest radial displacement of a point over the final window"),
+    "stick_slip": ("-", "RMS of (bit speed - top-drive speed) / top-drive speed over the final window"),
+    "bit_speed_range": ("-", "(max - min) bit speed over the final window / top-drive speed"),
+    "contact_force_peak": ("N", "largest impactor normal force over the final window"),
+}
+NAMES = tuple(_DOCS)
+POINT_OBJECTIVES = ("whirl_rms", "whirl_peak")
+
+
+def objective(name: str, point: str = "D") -> Objective:
+    """The objective called `name` (see the module table); `point` for the whirl objectives."""
+    if name not in _DOCS:
+        raise ValueError(f"objective: unknown name {name!r}; choose from {', '.join(NAMES)}")
+    unit, doc = _DOCS[name]
+    if name in POINT_OBJECTIVES:
+        fn = {"whirl_rms": rms_radius, "whirl_peak": amplitude}[name]
+        return Objective(f"{name}_{point}", unit, f"{doc} ({point})", lambda c, r: fn(c, r, point), point)
+    fn = {"stick_slip": _stick_slip, "bit_speed_range": _bit_range, "contact_force_peak": _contact_peak}[name]
+    return Objective(name, unit, doc, fn)
+
+
+def metric_arrays(case: Case, result: Result) -> dict:
+    """Every metric of a run as jax scalars (SI units): whirl peak and RMS at B, C, D,
+    bit speed min/max/mean (rad/s), stick-slip severity, peak contact force, steps, result code."""
+    out = {}
+    for p in point_rows(case, result, REPORTED_POINTS):
+        out[f"amplitude_{p}"] = amplitude(case, result, p)
+        out[f"rms_{p}"] = rms_radius(case, result, p)
+    lo, hi, mean = bit_speed_stats(case, result)
+    out.update(bit_speed_min=lo, bit_speed_max=hi, bit_speed_mean=mean,
+               stick_slip=_stick_slip(case, result), contact_force_peak=_contact_peak(case, result),
+               steps=result.steps, result=result.result)
+    return out
+
+
+METRIC_UNITS = {"amplitude": "m", "rms": "m", "bit_speed_min": "rad/s", "bit_speed_max": "rad/s",
+                "bit_speed_mean": "rad/s", "stick_slip": "1", "contact_force_peak": "N", "steps": "1",
+                "result": "1"}
+
+
+def run(case: Case, key=None, *, duration: float | None = None, spread: float = 0.9) -> Result:
+    """Simulate `case` saving only its final window, from the case's start or, with a
+    PRNG `key`, from the random start `random_initial_state` draws from it."""
+    y0 = None
+    if key is not None:
+        y0 = random_initial_state(build_vector_field(case), key, case.simulation.start, spread)
+    return simulate(case, duration, y0=y0, window_only=True)
+
+
+def evaluate(case: Case, obj: Objective, key=None, *, duration: float | None = None):
+    """``(value, ok)`` of an objective for one run of `case` (see `run`)."""
+    r = run(case, key, duration=duration)
+    return obj(case, r), r.ok
+
+
+def robust(obj: Objective, key: str, values, reduce: str = "mean") -> Callable:
+    """A function ``(case, prng_key=None) -> (value, ok)``: `obj` at every value of the case
+    parameter `key` (e.g. ``"operation.rpm"`` or ``"operation.wob"``), reduced by ``"mean"``
+    or ``"max"`` (worst case). The runs are `jax.vmap`ped; ``ok`` is true if all succeeded."""
+    if reduce not in ("mean", "max"):
+        raise ValueError(f"reduce: must be 'mean' or 'max', got {reduce!r}")
+    values = jnp.asarray(values, dtype=float)
+
+    def f(case: Case, prng_key=None):
+        def one(v):
+            return evaluate(replace(case, key, v), obj, prng_key)
+
+        vals, ok = jax.vmap(one)(values)
+        return (jnp.mean(vals) if reduce == "mean" else jnp.max(vals)), jnp.all(ok)
+
+    return f
+
+
+__all__ = ["Objective", "objective", "metric_arrays", "run", "evaluate", "robust", "NAMES"]
