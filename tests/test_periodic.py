@@ -1,0 +1,61 @@
+"""Shooting for a stick-slip limit cycle: convergence, Floquet stability, agreement with a
+long transient, and implicit (forward-mode) gradients against central differences."""
+
+import jax
+import numpy as np
+import pytest
+
+import drilljax as dj
+from drilljax.dynamics import build_vector_field
+from drilljax.periodic import bit_speed_range, orbit_gradient, orbit_guess, shoot
+from drilljax.simulate import simulate
+
+# A Stribeck bit without dampers stick-slips; a small modal model keeps shooting cheap.
+STICK_SLIP = ["impactors.enabled=false", "torsional_damper.enabled=false", "bit.model='stribeck'",
+              "bit.static_torque=200.0", "simulation.lateral_modes=4", "simulation.torsional_modes=2"]
+
+
+@pytest.fixture(scope="module")
+def cycle():
+    case = dj.load_case("da", STICK_SLIP)
+    y0, T = orbit_guess(case, 6.0)
+    vf = build_vector_field(case)
+    orbit = shoot(vf, y0, T)
+    return case, vf, orbit
+
+
+def test_shooting_converges_to_a_stable_stick_slip_cycle(cycle):
+    case, vf, orbit = cycle
+    assert bool(orbit.converged) and bool(orbit.stable)
+    assert 0.05 < float(orbit.period) < 2.0
+    assert np.max(np.abs(np.asarray(orbit.multipliers))) < 1.0
+    # Genuine stick-slip: the bit nearly stops and overshoots to about twice the top-drive speed.
+    assert float(bit_speed_range(vf, orbit.state, orbit.period)) > 1.5
+
+
+def test_long_transient_reaches_the_cycle(cycle):
+    case, vf, orbit = cycle
+    long = dj.load_case("da", STICK_SLIP + ["simulation.duration=20.0", "simulation.window=1.0",
+                                            "simulation.save_rate=4000.0"])
+    r = jax.jit(lambda c: simulate(c, window_only=True))(long)
+    w = np.asarray(r.outputs["bit_speed"])
+    transient = (w.max() - w.min()) / float(long.spin)
+    assert transient == pytest.approx(float(bit_speed_range(vf, orbit.state, orbit.period)), rel=0.01)
+
+
+def test_orbit_gradient_matches_central_differences(cycle):
+    case, vf, orbit = cycle
+    key = "bit.stribeck_lambda"
+    value, g, flagged = orbit_gradient(lambda p: dj.replace(case, key, p["x"]), {"x": 0.02}, orbit)
+    assert not bool(flagged)
+
+    def at(x):
+        c = dj.replace(case, key, x)
+        v = build_vector_field(c)
+        o = shoot(v, orbit.state, orbit.period)
+        assert bool(o.converged)
+        return float(bit_speed_range(v, o.state, o.period))
+
+    h = 1e-3
+    fd = (at(0.02 + h) - at(0.02 - h)) / (2 * h)
+    assert float(g["x"]) == pytest.approx(fd, rel=0.02)

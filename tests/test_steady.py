@@ -1,0 +1,113 @@
+"""Steady states: the turning-frame fixed point (synchronous whirl with impactors on the
+wall) and the shooting solver for stick-slip limit cycles."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import drilljax as dj
+from drilljax import metrics
+from drilljax.design import Design, apply
+from drilljax.dynamics import build_vector_field
+from drilljax.ensemble import random_initial_state
+from drilljax.simulate import simulate
+from drilljax.steady import fixed_point, rotate, steady_metrics
+
+RIDING = ["impactors.clearance=0.003"]  # da at 91 rpm: the impactors ride the wall, stably
+
+
+@pytest.fixture(scope="module")
+def riding():
+    return dj.load_case("da", RIDING)
+
+
+@pytest.fixture(scope="module")
+def metrics_fn():
+    return jax.jit(steady_metrics)
+
+
+def test_vector_field_is_rotation_equivariant(riding):
+    """The premise of the turning frame: f(a / spin, S(a) y) = S(a) f(0, y)."""
+    vf = build_vector_field(riding)
+    y = random_initial_state(vf, jax.random.PRNGKey(3), "rotating", spread=1.3)  # some impactors in contact
+    assert float(jnp.max(vf.forces(0.0, y).contact["normal_force"])) > 1.0
+    a = 0.7
+    lhs = vf(a / vf.spin, rotate(vf, y, a))
+    rhs = rotate(vf, vf(0.0, y), a)
+    for name in ("q", "qd", "imp_pos", "imp_vel", "imp_spin", "damper_speed"):
+        x, z = np.asarray(getattr(lhs, name)), np.asarray(getattr(rhs, name))
+        np.testing.assert_allclose(x, z, rtol=1e-10, atol=1e-10 * (1 + np.abs(z).max()))
+
+
+def test_stable_fixed_point_is_where_a_long_transient_goes(riding, metrics_fn):
+    m = metrics_fn(riding)
+    assert bool(m["ok"]) and bool(m["stable"])
+    assert float(m["max_real_eig"]) < 0
+    assert float(m["contact_force_peak"]) > 10.0  # the impactors press on the wall
+    case = dj.load_case("da", RIDING + ["simulation.start='rotating'", "simulation.duration=8.0",
+                                        "simulation.window=1.0"])
+    r = jax.jit(simulate)(case)
+    assert bool(r.ok)
+    for p in ("D",):
+        transient = float(metrics.amplitude(case, r, p))
+        assert transient == pytest.approx(float(m[f"amplitude_{p}"]), rel=0.01)
+
+
+def test_unstable_and_unreached_fixed_points_are_flagged(metrics_fn):
+    # At 10 mm the wall-riding whirl exists but is unstable (the transient chatters instead).
+    m = metrics_fn(dj.load_case("da"))
+    assert bool(m["ok"]) and not bool(m["stable"]) and float(m["max_real_eig"]) > 0
+    # At 20 mm Newton finds no wall-riding whirl from its start: not converged, not stable.
+    m = metrics_fn(dj.load_case("da", ["impactors.clearance=0.02"]))
+    assert not bool(m["ok"]) and not bool(m["stable"])
+
+
+def _central(f, x, h):
+    return (float(f(x + h)) - float(f(x - h))) / (2 * h)
+
+
+@pytest.mark.parametrize("key, x0, h", [("impactors.clearance", 0.003, 2e-5), ("operation.rpm", 91.0, 0.05),
+                                        ("impactors.friction", 0.4, 1e-3)])
+def test_implicit_gradient_matches_central_differences(riding, key, x0, h):
+    f = jax.jit(lambda x: steady_metrics(dj.replace(riding, key, x))["rms_D"])
+    g = float(jax.jit(jax.grad(lambda x: steady_metrics(dj.replace(riding, key, x))["rms_D"]))(x0))
+    fd = _central(f, x0, h)
+    assert abs(fd) > 0
+    assert g == pytest.approx(fd, rel=0.02)
+
+
+def test_implicit_gradient_over_impactor_masses(riding):
+    base = Design.of(riding)
+
+    def amp(masses):
+        d = Design(masses, base.clearance, base.damper_inertia, base.damper_friction, base.damper_damping)
+        return steady_metrics(apply(riding, d))["amplitude_D"]
+
+    g = np.asarray(jax.jit(jax.grad(amp))(base.masses))
+    f = jax.jit(amp)
+    for i in (0, 4, 8):
+        e = jnp.zeros(9).at[i].set(0.05)
+        fd = (float(f(base.masses + e)) - float(f(base.masses - e))) / 0.1
+        assert g[i] == pytest.approx(fd, rel=0.02)
+
+
+def test_steady_metrics_vmap_equals_loop(riding, metrics_fn):
+    cl = jnp.array([0.003, 0.004])
+    batch = jax.jit(jax.vmap(lambda c: steady_metrics(dj.replace(riding, "impactors.clearance", c))))(cl)
+    for i, c in enumerate(cl):
+        one = metrics_fn(dj.replace(riding, "impactors.clearance", c))
+        assert float(batch["amplitude_D"][i]) == pytest.approx(float(one["amplitude_D"]), rel=1e-9)
+        assert bool(batch["stable"][i]) == bool(one["stable"])
+
+
+def test_fixed_point_without_impactors_is_the_linear_orbit():
+    """No impactors: the fixed point is the frequency-domain unbalance response."""
+    case = dj.load_case("da", ["impactors.enabled=false"])
+    fp = fixed_point(case)
+    assert bool(fp.converged) and bool(fp.stable)
+    vf = build_vector_field(case)
+    from drilljax.dynamics import initial_state
+
+    lin = initial_state(vf, "rotating")
+    np.testing.assert_allclose(np.asarray(fp.state.q), np.asarray(lin.q), atol=1e-9)
