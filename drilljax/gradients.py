@@ -1,0 +1,535 @@
+r"""Gradients of design objectives through impacting, chaotic motion.
+
+Two estimators, both returning a `GradientEstimate` (value, gradient, standard
+error, cost and a flag that is set, with a reason, when the number should not
+be trusted):
+
+- `spsa`: a zeroth-order estimator for transients whose tangents blow up
+  (impacts, stick-slip). Each *pair* perturbs every parameter at once by
+  ``+sigma * delta`` and ``-sigma * delta`` (``delta`` a random vector of +/-1,
+  SPSA-style) and runs both from the **same** random start (common random
+  numbers: the same PRNG key for `drilljax.objectives.run`), so that what the
+  start contributes to the objective cancels in the difference. Pairs are
+  `jax.vmap`\ ped in batches and added until the standard error is small enough.
+- `ad_gradient`: plain automatic differentiation through one simulation, with a
+  **guard** that measures how fast the trajectory's tangent grows and flags the
+  gradient when it is larger than any smooth response would give.
+
+`objective_fn` glues a `DesignSpace`, a base case and an objective into the
+``f(params, key) -> (value, ok)`` that `spsa` takes, and `central_differences`
+computes brute-force common-random-number differences with the same compiled
+batch (for checking either estimator).
+
+Why not plain AD everywhere: on a prototype of this model, reverse-mode
+gradients of a whirl objective through impacting transients reached ~1e9 after
+1 s and ~1e41 after 2 s, ensemble averaging did not tame them, and
+differentiating only a short late window was biased. The exact derivative of a
+chaotic trajectory is dominated by its exponential divergence; what a designer
+wants is the slope of the *ensemble mean*, which is smooth, and which a
+finite-difference estimator with common random numbers measures directly.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.flatten_util import ravel_pytree
+
+from .case import Case
+from .dynamics import build_vector_field
+from .ensemble import random_initial_state
+from .objectives import Objective, run
+from .simulate import result_message, simulate
+
+
+class GradientEstimate(eqx.Module):
+    """A gradient estimate with its uncertainty and cost.
+
+    - ``value``: the objective at the parameters (see the estimator for what exactly);
+    - ``grad``: pytree like the parameters; ``stderr``: pytree like ``grad``, the standard
+      error of each component (for `spsa` from the spread of the per-pair estimates; for
+      `ad_gradient` zero: an exact derivative of one run, whose trust is the guard's);
+    - ``value_stderr``: standard error of ``value`` (zero for one deterministic run);
+    - ``runs``: forward simulations run (for `spsa` every run of every batch, discarded padding
+      and failed pairs included: the cost; for `ad_gradient` see there);
+    - ``pairs``: antithetic pairs in the estimate (`spsa`; 0 for `ad_gradient`);
+    - ``ok``: every run succeeded; ``converged``: the stopping rule was met (`spsa`);
+    - ``flagged`` and ``reason``: set when the estimate should not be used (too many failed
+      runs, a failed solve, non-finite numbers, tangent growth over the guard's threshold);
+    - ``growth``, ``growth_rate``: the AD guard's tangent growth and rate (1/s); NaN for `spsa`.
+    """
+
+    value: jax.Array
+    grad: dict
+    stderr: dict
+    value_stderr: jax.Array
+    runs: int = eqx.field(static=True)
+    pairs: int = eqx.field(static=True)
+    ok: bool = eqx.field(static=True)
+    flagged: bool = eqx.field(static=True)
+    reason: str = eqx.field(static=True, default="")
+    converged: bool = eqx.field(static=True, default=True)
+    method: str = eqx.field(static=True, default="")
+    growth: float = eqx.field(static=True, default=math.nan)
+    growth_rate: float = eqx.field(static=True, default=math.nan)
+
+    @property
+    def relative_stderr(self) -> float:
+        """``||stderr|| / ||grad||`` (Euclidean norms over all components)."""
+        g = np.asarray(ravel_pytree(self.grad)[0])
+        s = np.asarray(ravel_pytree(self.stderr)[0])
+        n = np.linalg.norm(g)
+        return float(np.linalg.norm(s) / n) if n > 0 else math.inf
+
+    def __str__(self) -> str:
+        g = np.asarray(ravel_pytree(self.grad)[0])
+        s = np.asarray(ravel_pytree(self.stderr)[0])
+        comps = ", ".join(f"{a:.4g} +/- {b:.2g}" for a, b in zip(g, s, strict=True))
+        flag = f"  FLAGGED: {self.reason}" if self.flagged else ""
+        return (f"{self.method}: value {float(self.value):.6g} +/- {float(self.value_stderr):.2g}, "
+                f"grad [{comps}], {self.runs} runs, {self.pairs} pairs{flag}")
+
+
+# --- stochastic (SPSA) estimator -----------------------------------------------------------------
+
+
+@functools.lru_cache(maxsize=32)
+def _batch_fn(f: Callable, center: bool):
+    """The jitted batch of one `spsa` round for `f` (cached: one compilation per `f` and batch size).
+
+    ``(params, sigma, deltas (b, d), keys_plus (b,), keys_minus (b,)) -> (f+, f-, ok+, ok-[, f0, ok0])``;
+    all ``2 b`` (or ``3 b``) runs go through one `jax.vmap`, so they share one batched solve.
+    """
+
+    def batch(params, sigma, deltas, kp, km):
+        flat, unravel = ravel_pytree(params)
+        b = deltas.shape[0]
+        zs = [flat + sigma * deltas, flat - sigma * deltas]
+        ks = [kp, km]
+        if center:
+            zs.append(jnp.broadcast_to(flat, deltas.shape))
+            ks.append(kp)
+
+        def one(z, k):
+            v, ok = f(unravel(z), k)
+            return jnp.asarray(v, dtype=float).reshape(()), jnp.asarray(ok, dtype=bool).reshape(())
+
+        v, ok = jax.vmap(one)(jnp.concatenate(zs), jnp.concatenate(ks))
+        return tuple(v[i * b:(i + 1) * b] for i in range(len(zs))) + tuple(ok[i * b:(i + 1) * b]
+                                                                            for i in range(len(zs)))
+
+    return jax.jit(batch)
+
+
+def _flat_sigma(sigma, flat, params) -> np.ndarray:
+    if np.ndim(sigma) == 0 and not isinstance(sigma, dict):
+        s = np.full(flat.shape, float(sigma))
+    else:
+        s = np.asarray(ravel_pytree(jax.tree.map(lambda p, x: jnp.broadcast_to(x, jnp.shape(p)), params, sigma))[0])
+    if not np.all(np.isfinite(s)) or np.any(s <= 0):
+        raise ValueError("sigma: every perturbation size must be finite and > 0")
+    return s
+
+
+def _stats(samples: np.ndarray):
+    """Mean and standard error of the mean over axis 0 (NaN with fewer than 2 samples)."""
+    n = samples.shape[0]
+    if n == 0:
+        return np.full(samples.shape[1:], np.nan), np.full(samples.shape[1:], np.nan)
+    mean = samples.mean(0)
+    if n < 2:
+        return mean, np.full(samples.shape[1:], np.inf)
+    return mean, samples.std(0, ddof=1) / np.sqrt(n)
+
+
+def _converged(samples: np.ndarray, g: np.ndarray, s: np.ndarray, rel_tol: float, rule: str) -> bool:
+    if not (np.all(np.isfinite(g)) and np.all(np.isfinite(s))):
+        return False
+    if rule == "norm":
+        return bool(np.linalg.norm(s) <= rel_tol * np.linalg.norm(g))
+    if rule == "component":
+        return bool(np.all(s <= rel_tol * np.abs(g)))
+    norm = np.linalg.norm(g)
+    if norm == 0:
+        return False
+    _, s_proj = _stats(samples @ (g / norm)[:, None])
+    unbiased = np.sqrt(max(norm**2 - np.sum(s**2), 0.0))  # E||g_hat||^2 = ||g||^2 + sum(stderr^2)
+    return bool(s_proj[0] <= rel_tol * unbiased)
+
+
+RULES = ("projection", "norm", "component")
+
+
+def spsa(f: Callable, params, key, *, sigma, pairs: int = 16, max_pairs: int = 256, rel_tol: float = 0.25,
+         batch: int | None = None, keys=None, rule: str = "projection", crn: bool = True, center: bool = False,
+         max_failed: float = 0.1) -> GradientEstimate:
+    r"""Antithetic simultaneous-perturbation estimate of the gradient of ``E_key f(params, key)``.
+
+    **Arguments:**
+
+    - `f`: ``f(params, prng_key) -> (value, ok)``, a jax function of an unconstrained parameter
+      pytree (e.g. from `DesignSpace.to_unconstrained`; see `objective_fn`) and of the key of the
+      random start; ``ok`` false marks a failed run.
+    - `key`: PRNG key for the perturbation signs (and the random starts, unless `keys` is given).
+    - `sigma`: perturbation size in unconstrained units, a scalar or a pytree like `params`. The
+      estimate has an ``O(sigma^2)`` bias (third derivatives) and a variance that grows like
+      ``1/sigma^2`` for noise the pair does not share; ~8 % of a parameter's range worked on this
+      model (about 0.3-0.5 for a logit-mapped bound).
+    - `pairs`: pairs before the stopping rule is first checked; `max_pairs`: most pairs.
+    - `rel_tol`: requested standard error as a fraction of the gradient (see `rule`).
+    - `batch`: pairs per vmapped batch (default `pairs`); each batch is ``2 batch`` runs in one
+      `jax.vmap`, compiled once and reused for every round and every later call with the same `f`
+      object and batch size (so build `f` once, e.g. with `objective_fn`, and keep it).
+    - `keys`: fixed PRNG keys for the random starts, one per pair in order; the estimate then
+      uses at most ``len(keys)`` pairs (a start is never reused by two pairs, so that pairs stay
+      independent and the standard error honest).
+    - `rule`: the stopping rule, checked after each batch once `pairs` pairs (or all the `keys`) are in (a
+      per-component rule alone would never stop where a true slope is ~0, so the default looks at
+      the gradient as a vector):
+
+      - ``"projection"`` (default): the standard error of the per-pair estimates projected on
+        the estimated direction ``u = g / ||g||``, i.e. of the slope along ``u``, is at most
+        ``rel_tol`` times ``sqrt(||g||^2 - ||stderr||^2)`` (the length of the gradient with the
+        noise's share of ``||g||^2`` taken out, so that pure noise, which ``u`` follows by
+        construction, does not stop it). The step an optimiser takes along ``-g`` is then known
+        to ~``rel_tol``. Its cost does not grow with the number of parameters ``d``: without
+        noise the projected variance is at most ``2 ||g||^2``, so ~``2 / rel_tol^2`` pairs
+        (32 at 0.25), more with noise. The direction's error across ``u`` is not bounded by it
+        (each component's ``stderr`` still says how large it is).
+      - ``"norm"``: ``||stderr||_2 <= rel_tol * ||g||_2``, the error of the whole vector: every
+        component to within ``rel_tol ||g||``; it costs ~``d / rel_tol^2`` pairs even without
+        noise (SPSA's cross terms). Both vector rules depend on the parameters' scaling, which is
+        why they should be unconstrained, O(1) quantities.
+      - ``"component"``: ``stderr_i <= rel_tol * |g_i|`` for every component; components whose
+        slope is ~0 keep it going to `max_pairs`.
+
+      Hitting `max_pairs` without meeting the rule is not an error: the estimate keeps its honest
+      standard error and ``converged=False``.
+    - `crn`: common random numbers (the same start key for both runs of a pair). ``False`` gives
+      each run of a pair its own start; only for comparison, it is much noisier.
+    - `center`: also run ``f(params, key_i)`` for each pair's start (50 % more runs) and return
+      their mean as the value.
+    - `max_failed`: largest fraction of failed pairs before the estimate is flagged.
+
+    **Estimator.** Pair ``i`` with signs ``delta_i`` and start ``k_i`` gives
+    ``g_i = (f(z + sigma delta_i, k_i) - f(z - sigma delta_i, k_i)) / (2 sigma) * delta_i``
+    (componentwise; ``1/delta = delta``); ``grad`` is the mean of the ``g_i`` and ``stderr`` their
+    standard deviation over ``sqrt(n)``. For a smooth ``f`` it is unbiased to ``O(sigma^2)``: the
+    cross terms ``g_j sigma_j / sigma_i delta_i delta_j`` average out, and only add variance.
+
+    **Value.** Without `center`, ``value`` is the mean over pairs of ``(f+ + f-) / 2``: the
+    objective *smoothed* over the perturbations, ``f(z) + sum_j sigma_j^2 H_jj / 2 + O(sigma^4)``
+    (``H`` the Hessian of the ensemble mean), at no extra cost. With `center` it is the
+    unbiased mean of ``f(z, k_i)`` over the same starts.
+
+    **Failures.** A pair with a failed or non-finite run is dropped (both runs: the pair's
+    difference is what carries the signal). Dropping is only unbiased if failures do not depend
+    on the parameters; if more than `max_failed` of the pairs fail the estimate is flagged (and
+    the rounds stop, since more runs would not make it usable); with fewer than two good pairs
+    it is flagged too.
+    """
+    if rule not in RULES:
+        raise ValueError(f"rule: must be one of {', '.join(RULES)}, got {rule!r}")
+    if pairs < 2 or max_pairs < pairs:
+        raise ValueError(f"pairs: need 2 <= pairs <= max_pairs, got pairs={pairs}, max_pairs={max_pairs}")
+    if not rel_tol > 0:
+        raise ValueError(f"rel_tol: must be > 0, got {rel_tol}")
+    flat, unravel = ravel_pytree(params)
+    flat = np.asarray(flat, dtype=float)
+    d = flat.shape[0]
+    sig = _flat_sigma(sigma, flat, params)
+    cap = max_pairs
+    if keys is not None:
+        keys = jnp.asarray(keys) if not isinstance(keys, jax.Array) else keys
+        cap = min(max_pairs, keys.shape[0])
+        if cap < 2:
+            raise ValueError("keys: need at least 2 keys")
+    first = min(pairs, cap)  # the stopping rule is checked from here on
+    b = int(batch or first)
+    fn = _batch_fn(f, bool(center))
+    k_delta, k_start = jax.random.split(key)
+    params_j = jax.tree.map(jnp.asarray, params)
+    sig_j = jnp.asarray(sig)
+
+    samples, mids, centers, n_eval, n_fail, runs, rnd = [], [], [], 0, 0, 0, 0
+    g = s = np.full(d, np.nan)
+    converged = False
+    while n_eval < cap:
+        deltas = jax.random.rademacher(jax.random.fold_in(k_delta, rnd), (b, d), dtype=float)
+        if keys is None:
+            kp = jax.random.split(jax.random.fold_in(k_start, rnd), b)
+        else:
+            idx = np.minimum(n_eval + np.arange(b), keys.shape[0] - 1)
+            kp = keys[idx]
+        km = kp if crn else jax.vmap(lambda k: jax.random.fold_in(k, 1))(kp)
+        out = jax.device_get(fn(params_j, sig_j, deltas, kp, km))
+        runs += (3 if center else 2) * b
+        rnd += 1
+        take = min(b, cap - n_eval)
+        fp, fm = out[0][:take], out[1][:take]
+        okp, okm = out[3 if center else 2][:take], out[4 if center else 3][:take]
+        good = okp & okm & np.isfinite(fp) & np.isfinite(fm)
+        n_eval += take
+        n_fail += int(take - good.sum())
+        dl = np.asarray(deltas)[:take][good]
+        samples.append(((fp - fm)[good] / 2)[:, None] * dl / sig[None, :])
+        mids.append(((fp + fm) / 2)[good])
+        if center:
+            fc, okc = out[2][:take], out[5][:take]
+            centers.append(fc[okc & np.isfinite(fc)])
+        g, s = _stats(np.concatenate(samples))
+        if n_fail > max_failed * n_eval and n_eval >= first:
+            break
+        if n_eval >= first and _converged(np.concatenate(samples), g, s, rel_tol, rule):
+            converged = True
+            break
+    vals = np.concatenate(centers if center else mids)
+    value, value_se = _stats(vals[:, None])
+    n_good = n_eval - n_fail
+    reasons = []
+    if n_fail > max_failed * n_eval:
+        reasons.append(f"{n_fail} of {n_eval} pairs failed (more than {max_failed:.0%})")
+    if n_good < 2:
+        reasons.append(f"only {n_good} successful pairs")
+    elif not (np.all(np.isfinite(g)) and np.all(np.isfinite(s))):
+        reasons.append("non-finite estimate")
+    return GradientEstimate(
+        value=jnp.asarray(value[0]), grad=unravel(jnp.asarray(g)), stderr=unravel(jnp.asarray(s)),
+        value_stderr=jnp.asarray(value_se[0]), runs=runs, pairs=n_good, ok=n_fail == 0,
+        flagged=bool(reasons), reason="; ".join(reasons), converged=converged and not reasons, method="spsa",
+    )
+
+
+def central_differences(f: Callable, params, keys, *, step, batch: int | None = None) -> GradientEstimate:
+    """Brute-force gradient of the ensemble mean ``mean_k f(params, k)`` over `keys`: central
+    differences, one parameter at a time, each run pair from the same start (common random
+    numbers). ``stderr`` is the spread of the per-start differences over ``sqrt(len(keys))``.
+
+    Costs ``2 d len(keys)`` runs (``d`` parameters); it reuses the compiled batch of `spsa`
+    for the same `f` when `batch` matches (both default to 16 pairs, 32 runs). A start whose
+    pair failed is dropped for that component; ``value`` is the mean of all the midpoints.
+    """
+    flat, unravel = ravel_pytree(params)
+    d = flat.shape[0]
+    keys = jnp.asarray(keys) if not isinstance(keys, jax.Array) else keys
+    K = keys.shape[0]
+    sig = _flat_sigma(step, np.asarray(flat), params)
+    jobs = [(j, i) for j in range(d) for i in range(K)]
+    b = int(batch or min(len(jobs), 16))
+    fn = _batch_fn(f, False)
+    per = [[] for _ in range(d)]
+    mids, runs, fails = [], 0, 0
+    for lo in range(0, len(jobs), b):
+        chunk = jobs[lo:lo + b]
+        pad = chunk + [chunk[-1]] * (b - len(chunk))
+        deltas = np.zeros((b, d))
+        for r, (j, _) in enumerate(pad):
+            deltas[r, j] = 1.0
+        kp = keys[np.array([i for _, i in pad])]
+        fp, fm, okp, okm = jax.device_get(fn(jax.tree.map(jnp.asarray, params), jnp.asarray(sig),
+                                             jnp.asarray(deltas), kp, kp))
+        runs += 2 * b
+        for r, (j, _) in enumerate(chunk):
+            if okp[r] and okm[r] and np.isfinite(fp[r]) and np.isfinite(fm[r]):
+                per[j].append((fp[r] - fm[r]) / (2 * sig[j]))
+                mids.append((fp[r] + fm[r]) / 2)
+            else:
+                fails += 1
+    stats = [_stats(np.asarray(p, dtype=float)[:, None]) for p in per]
+    g = np.array([m[0] for m, _ in stats])
+    s = np.array([e[0] for _, e in stats])
+    value, value_se = _stats(np.asarray(mids, dtype=float)[:, None])
+    flagged = fails > 0 or not np.all(np.isfinite(g))
+    return GradientEstimate(
+        value=jnp.asarray(value[0]), grad=unravel(jnp.asarray(g)), stderr=unravel(jnp.asarray(s)),
+        value_stderr=jnp.asarray(value_se[0]), runs=runs, pairs=min(len(p) for p in per), ok=fails == 0,
+        flagged=bool(flagged), reason=f"{fails} of {len(jobs)} difference pairs failed" if flagged else "",
+        method="central_differences",
+    )
+
+
+def objective_fn(base_case: Case, space, objective, *, duration: float | None = None,
+                 spread: float = 0.9) -> Callable:
+    """``f(params, key) -> (value, ok)`` for `spsa`: the unconstrained parameters `params` of
+    `space` (a `drilljax.design.DesignSpace`) applied to `base_case`, run from the random start
+    of `key` (`drilljax.objectives.run`; ``key=None``: the case's own start) for `duration`
+    (default: the case's), and scored by `objective`: an `Objective`, or a function
+    ``(case, key) -> (value, ok)`` such as `drilljax.objectives.robust` returns."""
+
+    def f(params, key):
+        case = space.apply_unconstrained(base_case, params)
+        if isinstance(objective, Objective):
+            r = run(case, key, duration=duration, spread=spread)
+            return objective(case, r), r.ok
+        return objective(case, key)
+
+    return f
+
+
+# --- plain AD with a tangent-growth guard ----------------------------------------------------------
+
+GUARD_CHANNELS = ("lateral", "bit_speed", "damper_speed", "impactor_rel")
+DEFAULT_GROWTH_THRESHOLD = 1e3
+
+
+def _start(case: Case, key, spread: float):
+    return None if key is None else random_initial_state(build_vector_field(case), key, case.simulation.start, spread)
+
+
+def _tangent_norms(primal: dict, tangent: dict):
+    """Relative tangent size at each output time: for each channel of `GUARD_CHANNELS`, the RMS
+    over its components of ``tangent / scale`` with ``scale`` the RMS of the primal channel over
+    the whole run; the largest channel at each time."""
+    rows = []
+    for c in GUARD_CHANNELS:
+        if c not in primal or primal[c].size == 0:
+            continue
+        y, dy = primal[c], tangent[c]
+        y2 = y.reshape(y.shape[0], -1)
+        dy2 = dy.reshape(dy.shape[0], -1)
+        scale = jnp.sqrt(jnp.mean(y2**2)) + 1e-300
+        rows.append(jnp.sqrt(jnp.mean(dy2**2, axis=1)) / scale)
+    return jnp.max(jnp.stack(rows), axis=0)
+
+
+@functools.lru_cache(maxsize=16)
+def _ad_fns(case_fn: Callable, objective: Objective, duration, spread: float):
+    def value(params, key):
+        case = case_fn(params)
+        r = simulate(case, duration, y0=_start(case, key, spread), window_only=True)
+        return objective(case, r), (r.ok, r.result)
+
+    def trajectory(params, key):
+        case = case_fn(params)
+        r = simulate(case, duration, y0=_start(case, key, spread), adjoint=diffrax.ForwardMode())
+        return {c: r.outputs[c] for c in GUARD_CHANNELS}, (objective(case, r), r.ok, r.result, r.ts)
+
+    @jax.jit
+    def reverse(params, key):
+        (v, (ok, code)), g = jax.value_and_grad(value, has_aux=True)(params, key)
+        return v, g, ok, code
+
+    @jax.jit
+    def guard(params, key, direction):
+        primal, tangent, (v, ok, code, ts) = jax.jvp(lambda p: trajectory(p, key), (params,), (direction,),
+                                                     has_aux=True)
+        return _tangent_norms(primal, tangent), ts, ok, code
+
+    @jax.jit
+    def forward(params, key, basis):
+        """Every basis direction at once: the objective's tangents (the gradient) and the
+        trajectory's (the guard), in one vmapped forward-mode solve."""
+
+        def obj(p):
+            traj, (v, ok, code, ts) = trajectory(p, key)
+            return v, traj, ok, code, ts
+
+        def one(t):
+            (v, traj, ok, code, ts), (dv, dtraj, *_) = jax.jvp(obj, (params,), (t,))
+            return v, dv, _tangent_norms(traj, dtraj), ok, code, ts
+
+        v, dv, norms, ok, code, ts = jax.vmap(one)(basis)
+        return v[0], dv, jnp.max(norms, axis=0), ok[0], code[0], ts[0]
+
+    return reverse, guard, forward
+
+
+def _growth_rate(ts: np.ndarray, n: np.ndarray) -> float:
+    """Least-squares slope of ``log n(t)`` over the second half of the run (1/s): a finite-time
+    Lyapunov-like exponent of the tangent (~0 for a smooth, settled response)."""
+    m = (ts >= ts[-1] / 2) & (n > 0) & np.isfinite(n)
+    if m.sum() < 3:
+        return math.nan
+    return float(np.polyfit(ts[m], np.log(n[m]), 1)[0])
+
+
+def ad_gradient(case_fn: Callable[..., Case], objective: Objective, params, *, key=None,
+                duration: float | None = None, growth_threshold: float = DEFAULT_GROWTH_THRESHOLD,
+                mode: str = "reverse", spread: float = 0.9) -> GradientEstimate:
+    r"""Exact gradient of `objective` for one simulation of ``case_fn(params)``, with a guard.
+
+    **Arguments:** `case_fn` maps the parameter pytree to a `Case` (e.g.
+    ``lambda z: space.apply_unconstrained(base, z)``); `objective` is an `Objective`; `key`
+    draws the random start (`drilljax.objectives.run`; ``None``: the case's own start);
+    `duration` overrides the case's; `mode` is ``"reverse"`` (`jax.value_and_grad` through the
+    solve with diffrax's default `RecursiveCheckpointAdjoint`, plus one forward-mode solve for
+    the guard along the gradient's direction) or ``"forward"`` (one vmapped `jax.jvp` per
+    parameter with `diffrax.ForwardMode`, which gives the gradient and the guard's tangents in
+    the same solves; cheaper for a few parameters).
+
+    **Guard.** The trajectory's tangent ``delta y(t) = (d y(t) / d params) v`` along a unit
+    direction ``v`` (the normalised gradient in reverse mode; every unit basis vector in forward
+    mode, taking the largest) is computed at every output time for the lateral displacements,
+    bit and damper speeds and impactor positions, each channel divided by the RMS of the channel
+    itself over the run. ``growth`` is the largest of these relative tangents over the run: how
+    many times its own size the trajectory moves per unit change of the (unconstrained)
+    parameters. ``growth_rate`` is the slope of its logarithm over the second half (1/s).
+
+    A smooth, well-posed response moves by O(1) of its size per unit of an unconstrained
+    parameter (a logit or softmax unit spans a good part of the parameter's range), by O(100)
+    on a sharp resonance (1/damping ratio); a diverging tangent grows like ``exp(lambda t)``
+    through impacts. Measured along the clearance (`da` from rest, random starts, 8 lateral
+    modes): 0.04 for 0.3 s without impactors; 1.0-1.6 for 0.3 s with them; 1e2 and 2e4 (two
+    starts) for 1 s; 2e5 and 2e17 for 2 s (rates 8-30 /s); the full `da` for 1 s: ~1e4. The
+    default threshold ``1e3`` (`DEFAULT_GROWTH_THRESHOLD`) lies between smooth responses and
+    these: above it the derivative of this one trajectory says more about its divergence than
+    about the ensemble-mean slope a designer wants, and the linearisation holds only for steps
+    below ~1e-3 in the parameters. The gradient is then flagged (and still returned); use
+    `spsa` instead. Around 1 s of impacts the verdict depends on the start: AD through impacts
+    is only for windows of a few tenths of a second.
+
+    Also flagged: a failed solve or a non-finite gradient. ``runs`` counts the simulations
+    integrated, not their tangent or adjoint passes: reverse 2 (the gradient's, whose backward
+    pass costs a few forward runs more, and the guard's forward-mode solve), forward 1 (one solve
+    carrying one tangent per parameter). `benchmarks/bench_gradients.py` measures the real cost.
+
+    The jitted functions are cached per ``(case_fn, objective, duration, spread)``: pass the
+    same `case_fn` object on every call (not a fresh lambda) to compile once.
+    """
+    if mode not in ("reverse", "forward"):
+        raise ValueError(f"mode: must be 'reverse' or 'forward', got {mode!r}")
+    reverse, guard, forward = _ad_fns(case_fn, objective, duration, float(spread))
+    params = jax.tree.map(lambda x: jnp.asarray(x, dtype=float), params)
+    flat, unravel = ravel_pytree(params)
+    d = flat.shape[0]
+    if mode == "reverse":
+        v, g, ok, code = reverse(params, key)
+        gflat = np.asarray(ravel_pytree(g)[0])
+        gn = np.linalg.norm(gflat)
+        dirn = gflat / gn if np.isfinite(gn) and gn > 0 else np.ones(d) / np.sqrt(d)
+        norms, ts, ok2, _ = guard(params, key, unravel(jnp.asarray(dirn)))
+        ok = bool(ok) and bool(ok2)
+        runs = 2
+    else:
+        v, dv, norms, ok, code, ts = forward(params, key, jax.vmap(unravel)(jnp.eye(d)))
+        g = unravel(dv)
+        gflat = np.asarray(dv)
+        ok = bool(ok)
+        runs = 1
+    norms, ts = np.asarray(norms), np.asarray(ts)
+    growth = float(np.max(norms)) if np.all(np.isfinite(norms)) else math.inf
+    rate = _growth_rate(ts, norms)
+    reasons = []
+    if not ok:
+        reasons.append(f"simulation failed: {result_message(int(code))}")
+    if not np.all(np.isfinite(gflat)):
+        reasons.append("non-finite gradient")
+    if not growth <= growth_threshold:
+        reasons.append(f"tangent growth {growth:.3g} > {growth_threshold:.3g} (rate {rate:.3g}/s): "
+                       "the trajectory diverges; use spsa")
+    zero = jax.tree.map(jnp.zeros_like, g)
+    return GradientEstimate(
+        value=jnp.asarray(v), grad=g, stderr=zero, value_stderr=jnp.zeros(()), runs=runs, pairs=0, ok=ok,
+        flagged=bool(reasons), reason="; ".join(reasons), method=f"ad-{mode}", growth=growth, growth_rate=rate,
+    )
+
+
+__all__ = ["GradientEstimate", "spsa", "central_differences", "objective_fn", "ad_gradient",
+           "DEFAULT_GROWTH_THRESHOLD"]
