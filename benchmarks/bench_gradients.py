@@ -133,14 +133,21 @@ def main(argv=None):
             line(f"{mode}: one gradient, steady (guard included)", f"{t2} = {t2.per(t_run)} forward-run equivalents")
             line(f"{mode}: guard", f"growth {e.growth:.3g}, rate {e.growth_rate:.3g}/s, flagged {e.flagged}")
 
-    print("(d) steady-state implicit gradient")
-    try:
-        from drilljax.steady import steady_gradient  # noqa: F401
-    except ImportError:
-        line("drilljax.steady.steady_gradient", "not available in this checkout; not measured")
-    else:
-        line("drilljax.steady.steady_gradient", "available but not wired into this benchmark yet")
+    print("(d) steady-state implicit gradient (drilljax.steady.steady_gradient)")
+    from drilljax.steady import steady_gradient
 
+    riding = drilljax.replace(case, "impactors.clearance", 0.003)
+    for label, base in (("da, clearance 10 mm (fixed point unstable)", case),
+                        ("da, clearance 3 mm (fixed point stable)", riding)):
+        def case_fn(p, base=base):
+            return space.apply_unconstrained(base, p)
+
+        zb = space.to_unconstrained(Design.of(base))
+        e, t1 = timed(steady_gradient, case_fn, zb)
+        e, t2 = timed(steady_gradient, case_fn, zb)
+        line(f"{label}: compile (first - second call)", str(t1 - t2))
+        line(f"{label}: one gradient", f"{t2} = {t2.per(t_run)} forward-run equivalents")
+        line(f"{label}: flagged", f"{e.flagged} {e.reason}")
 
 if __name__ == "__main__":
     main()

@@ -51,7 +51,8 @@ def _stick_slip(case, result):
     w = result.outputs["bit_speed"]
     m = window_mask(case, result)
     rel = (w - case.spin) / case.spin
-    return jnp.sqrt(jnp.sum(jnp.where(m, rel**2, 0.0)) / jnp.sum(m))
+    ms = jnp.sum(jnp.where(m, rel**2, 0.0)) / jnp.sum(m)
+    return jnp.where(ms > 0, jnp.sqrt(jnp.where(ms > 0, ms, 1.0)), 0.0)  # finite gradient at zero
 
 
 def _bit_range(case, result):

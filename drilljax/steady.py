@@ -241,3 +241,32 @@ def steady_metrics(case: Case, key=None) -> dict:
                result=jnp.where(fp.converged, 0, 1), ok=fp.converged, stable=fp.stable,
                max_real_eig=fp.max_real_eig, residual=fp.residual)
     return out
+
+
+def steady_gradient(case_fn, params, metric: str = "rms_D"):
+    """Value and implicit-function-theorem gradient of a fixed-point metric with respect to
+    `params` (``case_fn(params) -> Case``, e.g. ``lambda z: space.apply_unconstrained(base, z)``).
+
+    Returns a `drilljax.gradients.GradientEstimate` (``method="steady"``, zero standard error:
+    the derivative is exact to the Newton tolerance). It is **flagged** when the fixed point
+    was not reached or is unstable: a transient would not go there, so its slope says nothing
+    about the motion.
+    """
+    from .gradients import GradientEstimate
+
+    def f(p):
+        m = steady_metrics(case_fn(p))
+        return m[metric], m
+
+    (value, m), grad = _steady_value_and_grad(f, params)
+    ok, stable = bool(m["ok"]), bool(m["stable"])
+    reason = "" if ok and stable else ("fixed point not reached" if not ok else
+                                       f"fixed point unstable (max Re = {float(m['max_real_eig']):.3g} /s)")
+    return GradientEstimate(value=value, grad=grad, stderr=jax.tree.map(jnp.zeros_like, grad),
+                            value_stderr=jnp.zeros(()), runs=1, pairs=0, ok=ok, flagged=bool(reason),
+                            reason=reason, method="steady")
+
+
+@eqx.filter_jit
+def _steady_value_and_grad(f, params):
+    return jax.value_and_grad(f, has_aux=True)(params)
