@@ -15,14 +15,26 @@ from .casefile import CaseError as CaseError
 from .casefile import builtin_cases as builtin_cases
 from .casefile import load_case as load_case
 from .casefile import load_case_dict as load_case_dict
+from .design import Design as Design
+from .design import DesignSpace as DesignSpace
+from .design_gradient import design_gradient as design_gradient
 from .elements import element_matrices as element_matrices
+from .gradients import GradientEstimate as GradientEstimate
+from .gradients import ad_gradient as ad_gradient
+from .gradients import spsa as spsa
 from .modal import Modes as Modes
 from .modal import campbell as campbell
 from .modal import complex_modes as complex_modes
 from .modal import critical_speeds_rad as critical_speeds_rad
 from .modal import natural_frequencies as natural_frequencies
 from .modal import synchronous_modes as synchronous_modes
+from .objectives import objective as objective
+from .periodic import orbit_gradient as orbit_gradient
+from .periodic import shoot as shoot
 from .reports import critical_speeds_report as critical_speeds_report
 from .reports import modal_analysis as modal_analysis
+from .steady import fixed_point as fixed_point
+from .steady import steady_gradient as steady_gradient
+from .steady import steady_metrics as steady_metrics
 
 __version__ = "0.1.0"

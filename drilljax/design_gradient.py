@@ -1,0 +1,69 @@
+"""The production design gradient: drilljax picks the method that means something for the case.
+
+- If the case's synchronous-whirl fixed point (`drilljax.steady`) is reached and stable, a
+  transient from any start ends on it, so its implicit-function-theorem gradient is the slope
+  of the long-run whirl: exact, and about one fixed-point solve in cost (``method="steady"``).
+  Only whirl metrics (``whirl_rms``/``whirl_peak``) have a fixed-point counterpart.
+- Otherwise the motion is impacting and chaotic, plain AD through it is useless (its tangents
+  grow exponentially: `drilljax.gradients.ad_gradient` flags that), and drilljax uses the
+  antithetic stochastic estimator with common random numbers (`drilljax.gradients.spsa`) on
+  the ensemble-mean objective (``method="spsa"``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import jax
+
+from .case import Case
+from .gradients import GradientEstimate, spsa
+from .objectives import Objective, run
+from .steady import steady_gradient, steady_metrics
+
+STEADY_METRIC = {"whirl_rms": "rms", "whirl_peak": "amplitude"}
+
+
+def choose_method(case: Case, objective: Objective) -> str:
+    """``"steady"`` if `objective` is a whirl metric and the fixed point of `case` is reached
+    and stable, else ``"spsa"``."""
+    base = objective.name.rsplit("_", 1)[0] if objective.point else objective.name
+    if base not in STEADY_METRIC:
+        return "spsa"
+    m = jax.jit(steady_metrics)(case)
+    return "steady" if bool(m["ok"]) and bool(m["stable"]) else "spsa"
+
+
+def design_gradient(case_fn: Callable[..., Case], params, objective: Objective, key, *, method: str = "auto",
+                    sigma=0.3, duration: float | None = None, **spsa_kwargs) -> GradientEstimate:
+    """Gradient of `objective` with respect to `params` (``case_fn(params) -> Case``).
+
+    ``method="auto"`` applies `choose_method` at `params`; ``"steady"`` or ``"spsa"`` force one.
+    `key` seeds the perturbations and random starts of `spsa` (ignored by ``"steady"``);
+    `sigma`, `duration` and further keyword arguments go to `spsa`. Build `case_fn` once and
+    reuse it: compiled batches are cached per function object.
+    """
+    if method == "auto":
+        method = choose_method(case_fn(params), objective)
+    if method == "steady":
+        base = objective.name.rsplit("_", 1)[0]
+        return steady_gradient(case_fn, params, f"{STEADY_METRIC[base]}_{objective.point}")
+    if method != "spsa":
+        raise ValueError(f"method: must be 'auto', 'steady' or 'spsa', got {method!r}")
+    return spsa(_ensemble_objective(case_fn, objective, duration), params, key, sigma=sigma, **spsa_kwargs)
+
+
+_CACHE: dict = {}
+
+
+def _ensemble_objective(case_fn, objective, duration):
+    """One function object per (case_fn, objective, duration), so `spsa` reuses its compiled batch."""
+    k = (case_fn, objective, duration)
+    if k not in _CACHE:
+        def f(params, prng_key):
+            case = case_fn(params)
+            r = run(case, prng_key, duration=duration)
+            return objective(case, r), r.ok
+
+        _CACHE[k] = f
+    return _CACHE[k]
