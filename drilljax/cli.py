@@ -66,6 +66,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", action="store_true", help="with --out: also write time-series figures")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
 
+    sw = sub.add_parser("sweep", help="run a grid of designs (x an ensemble of random starts) into one dataset")
+    _case_args(sw)
+    sw.add_argument("--grid", action="append", default=[], metavar="KEY=LO:HI:N", required=True,
+                    help="a grid axis: N values of the case key KEY from LO to HI (N = 1: LO); repeatable, "
+                         "the grid is their Cartesian product")
+    sw.add_argument("--ensemble", type=int, metavar="N",
+                    help="run each design from N random starts, the same for every design (default: the case's start)")
+    sw.add_argument("--seed", type=int, default=0, help="seed of the ensemble's random starts (default 0)")
+    sw.add_argument("--method", choices=("transient", "steady"), default="transient")
+    sw.add_argument("--duration", type=float, help="simulated time in s (default: simulation.duration)")
+    sw.add_argument("--chunk", type=int, metavar="C", help="most runs per batch (default: bounded by memory)")
+    sw.add_argument("--out", metavar="FILE", required=True,
+                    help="netCDF file to write; finished chunks are kept in FILE.partial/ until it is written, "
+                         "and a rerun of the same sweep resumes from them")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
+
     r = sub.add_parser("reproduce", help="run the paper's cases and write figures and a comparison table")
     r.add_argument("--out", metavar="DIR", default="drilljax-reproduce",
                    help="output folder (default drilljax-reproduce)")
@@ -205,6 +221,30 @@ def cmd_simulate(args):
           f"stick-slip {'yes' if summ['stick_slip'] else 'no'}; {summ['impacts']} impacts; {summ['steps']} steps")
 
 
+def cmd_sweep(args):
+    import shlex
+
+    from .sweep import SweepError, checkpoint_dir, prepare, summary_line, sweep
+
+    flags = [f"--{k}={v}" for k, v in (("ensemble", args.ensemble), ("seed", args.ensemble and args.seed),
+                                        ("duration", args.duration), ("chunk", args.chunk)) if v]
+    command = shlex.join(["drilljax", "sweep", args.case, *(f"--set={o}" for o in args.overrides),
+                          *(f"--grid={g}" for g in args.grid), f"--method={args.method}", *flags, f"--out={args.out}"])
+    try:
+        case, axes, toml_text = prepare(args.case, args.overrides, args.grid, args.duration)
+        ds = sweep(case, axes, ensemble=args.ensemble, seed=args.seed, method=args.method, chunk=args.chunk,
+                   out=args.out, progress=not args.quiet and sys.stderr.isatty(), case_toml=toml_text,
+                   command=command)
+    except SweepError as e:
+        raise UsageError(str(e)) from None
+    except KeyboardInterrupt:
+        print(f"drilljax: interrupted; finished chunks are in {checkpoint_dir(args.out)}; "
+              "rerun the same command to resume", file=sys.stderr)
+        raise SystemExit(130) from None
+    if not args.quiet:
+        print(summary_line(ds, args.out))
+
+
 def cmd_reproduce(args):
     from .reproduce import reproduce
 
@@ -214,7 +254,7 @@ def cmd_reproduce(args):
 
 
 COMMANDS = {"case": cmd_case, "modes": cmd_modes, "campbell": cmd_campbell, "simulate": cmd_simulate,
-            "reproduce": cmd_reproduce}
+            "reproduce": cmd_reproduce, "sweep": cmd_sweep}
 
 
 def main(argv=None) -> int:
