@@ -2,7 +2,7 @@
 
 For the `da` whirl objective (RMS radius at D over the final window, from random impactor
 starts) the true slope at a point is estimated by brute force: central differences of the
-ensemble mean over 32 common random starts (paired, so the standard error is that of the
+ensemble mean over 48 common random starts (paired, so the standard error is that of the
 paired differences). The production gradient (`drilljax.design_gradient`, which picks the
 fixed point's implicit gradient where the fixed point is stable and the stochastic estimator
 otherwise) is then computed with several fresh seeds at every point where the slope is
@@ -32,7 +32,7 @@ SETTINGS = ["simulation.start='rotating'", "simulation.duration=2.5", "simulatio
             "simulation.lateral_modes=12", "simulation.torsional_modes=4"]
 EVEN = jnp.full(9, 31.8)
 MODE = jnp.array([15.9, 15.9, 31.8, 47.7, 63.6, 47.7, 31.8, 15.9, 15.9])
-N_STARTS, SEEDS = 32, (11, 12, 13)
+N_STARTS, SEEDS = 48, (11, 12, 13)
 OBJ = objective("whirl_rms", "D")
 
 
@@ -81,9 +81,10 @@ def test_clearance_gradient_against_brute_force():
     def case_fn(p):
         return space.apply_unconstrained(base, {"clearance": p["x"]})
 
-    # clearance 5-30 mm in the unconstrained (logit) coordinate the optimiser sees
+    # clearance 5-17 mm in the unconstrained (logit) coordinate the optimiser sees; above ~20 mm
+    # the chaotic spread of the ensemble leaves the slope barely resolved with 48 starts
     points = [float(space.to_unconstrained(dj.design.Design.of(dj.replace(base, "impactors.clearance", c)))
-                    ["clearance"]) for c in (0.005, 0.009, 0.013, 0.017, 0.022, 0.027, 0.030)]
+                    ["clearance"]) for c in (0.005, 0.007, 0.009, 0.011, 0.013, 0.015, 0.017)]
     assert choose_method(case_fn({"x": jnp.asarray(points[1])}), OBJ) == "spsa"  # 9 mm: unstable fixed point
     _check(_study(case_fn, points, step=0.12, sigma=0.12))
 
