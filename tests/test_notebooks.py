@@ -38,6 +38,13 @@ if hasattr(os, "sched_setaffinity"):
 # Smaller grids for the test run, per notebook file name (assignments to the parameter cell's names).
 OVERRIDES: dict[str, dict[str, object]] = {
     "01_modal_analysis.ipynb": {"N_RPM": 11, "N_WOB": 7, "N_KXY": 6},
+    "02_response_curves.ipynb": {"LATERAL_MODES": 8, "TORSIONAL_MODES": 2, "DURATION": 0.6, "WINDOW": 0.3,
+                                 "N_STARTS": 3, "N_CLEARANCE": 3, "N_PHI": 3, "SLOPE_POINTS": 1, "SPSA_PAIRS": 2,
+                                 "N_STEADY": 8},
+    "03_regime_map.ipynb": {"LATERAL_MODES": 8, "TORSIONAL_MODES": 2, "DURATION": 1.0, "WINDOW": 0.5, "N_WOB": 3,
+                            "N_RPM": 3, "N_CRITICAL": 6},
+    "04_optimisation.ipynb": {"LATERAL_MODES": 8, "TORSIONAL_MODES": 2, "DURATION": 0.6, "WINDOW": 0.3, "STEPS": 3,
+                              "PAIRS": 2, "VERIFY_STARTS": 3, "STEADY_STEPS": 3},
 }
 
 
