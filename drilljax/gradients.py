@@ -241,6 +241,7 @@ def spsa(f: Callable, params, key, *, sigma, pairs: int = 16, max_pairs: int = 2
         raise ValueError(f"pairs: need 2 <= pairs <= max_pairs, got pairs={pairs}, max_pairs={max_pairs}")
     if not rel_tol > 0:
         raise ValueError(f"rel_tol: must be > 0, got {rel_tol}")
+    params = jax.tree.map(lambda x: jnp.asarray(x, dtype=float), params)
     flat, unravel = ravel_pytree(params)
     flat = np.asarray(flat, dtype=float)
     d = flat.shape[0]
@@ -255,7 +256,7 @@ def spsa(f: Callable, params, key, *, sigma, pairs: int = 16, max_pairs: int = 2
     b = int(batch or first)
     fn = _batch_fn(f, bool(center))
     k_delta, k_start = jax.random.split(key)
-    params_j = jax.tree.map(jnp.asarray, params)
+    params_j = jax.tree.map(lambda x: jnp.asarray(x, dtype=float), params)  # one signature: no weak types
     sig_j = jnp.asarray(sig)
 
     samples, mids, centers, n_eval, n_fail, runs, rnd = [], [], [], 0, 0, 0, 0
