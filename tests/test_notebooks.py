@@ -73,7 +73,13 @@ def test_kernel_available():
     assert spec.language.lower() == "python"
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+# The heaviest notebooks (several simulator compiles each, ~1.5 min of CPU at small size) run
+# with `pytest -m slow`, so that the default suite stays under 20 minutes on 2 cores.
+SLOW = {"02_response_curves.ipynb", "04_optimisation.ipynb"}
+
+
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.name in SLOW else p
+                                  for p in NOTEBOOKS], ids=[p.name for p in NOTEBOOKS])
 def test_notebook_runs(path: Path, tmp_path: Path, monkeypatch):
     nb = nbformat.read(path, as_version=4)
     _inject(nb, OVERRIDES.get(path.name, {}))

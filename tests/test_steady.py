@@ -40,6 +40,7 @@ def test_vector_field_is_rotation_equivariant(riding):
         np.testing.assert_allclose(x, z, rtol=1e-10, atol=1e-10 * (1 + np.abs(z).max()))
 
 
+@pytest.mark.slow  # an 8 s simulation of the full model
 def test_stable_fixed_point_is_where_a_long_transient_goes(riding, metrics_fn):
     m = metrics_fn(riding)
     assert bool(m["ok"]) and bool(m["stable"])

@@ -1,0 +1,242 @@
+"""The optimisation scripts in optimize/: bad input is refused in one line with exit code 2 and
+nothing written; each script's --quick run writes a convergence plot, a best-design TOML case
+that `drilljax.load_case` reads and `drilljax simulate` runs, and a JSON summary with the
+independent verification (fresh starts, tighter tolerances, halved smoothing, paired CI)."""
+
+import importlib.util
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import drilljax
+
+ROOT = Path(__file__).resolve().parents[1]
+OPT = ROOT / "optimize"
+SCRIPTS = ("a_masses", "b_torsional_damper", "c_clearance", "d_robust_rpm")
+DEFAULT_SMOOTHING = dict(gap=1e-6, sliding_speed=1e-2, angular_speed=1e-2)
+
+
+def load(name):
+    if str(OPT) not in sys.path:
+        sys.path.insert(0, str(OPT))
+    spec = importlib.util.spec_from_file_location(f"optimize_{name}", OPT / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def common():
+    """optimize/common.py, imported as the scripts import it."""
+    load("a_masses")
+    import common as mod
+
+    return mod
+
+
+def run_script(name, *args, timeout=None):
+    return subprocess.run([sys.executable, str(OPT / f"{name}.py"), *args], cwd=ROOT, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+# --- bad input ------------------------------------------------------------------------------------
+
+BAD = [
+    ("a_masses", ["--objective", "whirl_max"], "--objective"),
+    ("a_masses", ["--set", "impactors.bogus=1"], "impactors.bogus"),
+    ("a_masses", ["--steps", "0"], "--steps"),
+    ("a_masses", ["--pairs", "1"], "--pairs"),
+    ("a_masses", ["--point", "Q"], "--point"),
+    ("a_masses", ["--bounds", "clearance=0.002:0.03"], "--bounds clearance"),  # not free in (a)
+    ("b_torsional_damper", ["--objective", "whirl_rms"], "--objective"),
+    ("b_torsional_damper", ["--bounds", "damper_friction=0.5:0.1"], "--bounds damper_friction"),
+    ("b_torsional_damper", ["--bounds", "damper_inertia=0.5"], "--bounds"),
+    ("b_torsional_damper", ["--bounds", "damper_mass=0.1:1"], "--bounds damper_mass"),
+    ("c_clearance", ["--bounds", "clearance=0.03:0.002"], "--bounds clearance"),
+    ("c_clearance", ["--bounds", "clearance=0.012:0.03"], "--bounds clearance"),  # start outside
+    ("c_clearance", ["--method", "newton"], "--method"),
+    ("c_clearance", ["--window", "5", "--duration", "2"], "--window"),
+    ("d_robust_rpm", ["--free", "masses,stiffness"], "--free"),
+    ("d_robust_rpm", ["--values", "80,x"], "--values"),
+    ("d_robust_rpm", ["--reduce", "median"], "--reduce"),
+    ("d_robust_rpm", ["--steps", "-3"], "--steps"),
+    ("a_masses", ["--schedule", "linear"], "--schedule"),
+    ("a_masses", ["--candidates", "0"], "--candidates"),
+    ("a_masses", ["--verify-starts", "1"], "--verify-starts"),
+    ("b_torsional_damper", ["--free", "damper_mass"], "--free"),
+]
+
+
+@pytest.mark.parametrize("name,args,field", BAD, ids=[f"{n}:{' '.join(a)}" for n, a, _ in BAD])
+def test_bad_input_one_line_exit_2_nothing_written(name, args, field, tmp_path, capsys):
+    mod = load(name)
+    out = tmp_path / "out"
+    rc = mod.main(mod.STUDY, [*args, "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert len(err.splitlines()) == 1, err
+    assert field in err, err
+    assert not out.exists()
+
+
+def test_bad_input_from_the_command_line(tmp_path):
+    """The script itself exits with 2 and one stderr line (argparse errors included)."""
+    out = tmp_path / "out"
+    for args, field in ((["--objective", "nope"], "--objective"), (["--steps", "x"], "--steps")):
+        p = run_script("a_masses", *args, "--out", str(out))
+        assert p.returncode == 2, p.stderr
+        lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+        assert len(lines) == 1 and field in lines[0], p.stderr
+        assert p.stdout == ""
+    assert not out.exists()
+
+
+# --- pieces ---------------------------------------------------------------------------------------
+
+
+def test_paired_confidence_interval():
+    paired = common().paired
+    rng = np.random.default_rng(0)
+    other = rng.normal(5.0, 0.5, 16)
+    best = other - 1.0 + rng.normal(0, 0.1, 16)
+    r = paired(best, other)
+    d = best - other
+    half = 2.131449545559323 * d.std(ddof=1) / 4  # t(0.975, 15)
+    assert r["n"] == 16 and r["mean"] == pytest.approx(float(d.mean()))
+    assert r["ci95"] == pytest.approx([float(d.mean()) - half, float(d.mean()) + half])
+    assert r["improved"] and r["excludes_zero"] and r["relative"] == pytest.approx(float(d.mean() / other.mean()))
+    assert not paired(best, other, maximise=True)["improved"]  # lower is worse for a maximised metric
+    same = paired(other + rng.normal(0, 0.1, 16), other)
+    assert not same["improved"] or same["ci95"][1] < 0
+    nan = paired(np.array([1.0, np.nan, 2.0]), np.array([1.5, 1.0, np.nan]))
+    assert nan["n"] == 1 and not nan["improved"]
+
+
+def test_verification_case_is_tighter_and_sharper():
+    d = drilljax.load_case_dict("da")
+    v = common().verification_dict(d, (12, 4))
+    assert v["simulation"]["rtol"] == pytest.approx(d["simulation"]["rtol"] / 10)
+    assert v["simulation"]["atol"] == pytest.approx(d["simulation"]["atol"] / 10)
+    for k in DEFAULT_SMOOTHING:
+        assert v["smoothing"][k] == pytest.approx(d["smoothing"][k] / 2)
+    assert v["smoothing"]["coulomb_decay"] == d["smoothing"]["coulomb_decay"]
+    assert (v["simulation"]["lateral_modes"], v["simulation"]["torsional_modes"]) == (12, 4)
+    assert d["simulation"]["lateral_modes"] == 32  # the input is not modified
+
+
+def test_references_outside_the_design_space_are_dropped_not_misread():
+    """A reference that the free fields cannot express (the paper's masses when only the
+    clearance is free, a clearance outside the bounds, another total mass) is left out of the
+    comparison with the reason, instead of being mapped into the space wrongly."""
+    c = common()
+    cfg = c.configure(load("d_robust_rpm").STUDY, ["--free", "clearance"])
+    assert cfg.reference_dicts == {} and "not free" in cfg.dropped_references["paper_mode"]
+    cfg = c.configure(load("c_clearance").STUDY, ["--bounds", "clearance=0.005:0.015"])
+    assert "outside the bounds" in cfg.dropped_references["paper_20mm"]
+    cfg = c.configure(load("a_masses").STUDY, ["--set", "impactors.masses=[20, 20, 20, 20, 20, 20, 20, 20, 20]"])
+    assert "total mass" in cfg.dropped_references["paper_mode"]
+    cfg = c.configure(load("a_masses").STUDY, [])
+    assert set(cfg.reference_dicts) == {"paper_mode"} and not cfg.dropped_references
+    assert cfg.verify_modes == (32, 8) and cfg.settings.lateral_modes == 12
+
+
+# --- quick runs end to end --------------------------------------------------------------------------
+
+
+def quick(name, out, *extra):
+    p = run_script(name, "--quick", "--no-progress", "--out", str(out), *extra)
+    assert p.returncode == 0, p.stderr[-3000:]
+    return json.loads((out / "summary.json").read_text()), p.stdout
+
+
+def check_outputs(out: Path, s: dict, name: str):
+    assert (out / "convergence.png").stat().st_size > 10_000
+    assert (out / "best.toml").is_file()
+    assert s["study"] == name
+    st = s["settings"]
+    assert len(s["history"]) == st["steps"] + 1
+    assert 0 <= s["best"]["step"] <= st["steps"]
+    v = s["verification"]
+    # the independent re-simulation: fresh starts, tolerances / 10, smoothing widths / 2
+    assert v["seed"] != st["seed"]
+    assert float(v["rtol"]) == pytest.approx(1e-7) and float(v["atol"]) == pytest.approx(1e-10)
+    for k, w in DEFAULT_SMOOTHING.items():
+        assert float(v["smoothing"][k]) == pytest.approx(w / 2)
+    assert v["starts"] == st["verify_starts"]
+    assert {"start", "best"} <= set(v["designs"])
+    assert set(v["paired"]) == {f"best-{n}" for n in v["designs"] if n != "best"}
+    for comp in v["paired"].values():
+        for metric in s["show"]:
+            c = comp[metric]
+            assert c["n"] == v["ok_starts"] >= 2
+            lo, hi = c["ci95"]
+            assert lo <= c["mean"] <= hi
+            assert c["excludes_zero"] == (lo > 0 or hi < 0)
+            assert c["improved"] == ((lo > 0) if metric == "bit_rpm_min" else (hi < 0))
+    checks = [c.split(" ") for c in s["requirement_checks"]]
+    assert checks and s["requirement_met"] == all(v["paired"][c][m]["improved"] for c, m in checks)
+    for d in v["designs"].values():
+        assert len(d["objective_values"]) == v["starts"]
+        assert math.isfinite(d["objective"])
+    # best.toml is the best design, in the case the optimiser used
+    case = drilljax.load_case(out / "best.toml")
+    best = s["best"]
+    np.testing.assert_allclose(np.asarray(case.impactors.masses), best["masses"], rtol=1e-5)
+    assert float(case.impactors.clearance) == pytest.approx(best["clearance"], rel=1e-7)
+    assert float(case.torsional_damper.inertia) == pytest.approx(best["damper_inertia"], rel=1e-7)
+    assert float(case.torsional_damper.friction) == pytest.approx(best["damper_friction"], rel=1e-7)
+    assert float(case.torsional_damper.damping) == pytest.approx(best["damper_damping"], rel=1e-7)
+    assert case.simulation.duration == pytest.approx(st["duration"])
+    return case
+
+
+@pytest.fixture(scope="module")
+def quick_a(tmp_path_factory):
+    out = tmp_path_factory.mktemp("a") / "out"
+    s, stdout = quick("a_masses", out)
+    return out, s, stdout
+
+
+def test_quick_masses_writes_plot_case_and_summary(quick_a):
+    out, s, stdout = quick_a
+    case = check_outputs(out, s, "a_masses")
+    assert "improvement" in stdout or "best-paper_mode" in stdout
+    assert set(s["verification"]["designs"]) == {"start", "paper_mode", "best"}
+    # the total mass is fixed; every impactor keeps its floor
+    assert float(np.sum(np.asarray(case.impactors.masses))) == pytest.approx(286.2, abs=1e-3)
+    assert min(s["best"]["masses"]) >= s["mass_floor"]
+    assert s["references"]["paper_mode"]["masses"] == pytest.approx([15.9, 15.9, 31.8, 47.7, 63.6, 47.7,
+                                                                      31.8, 15.9, 15.9])
+    assert s["method"] == "spsa" and all(h["method"] == "spsa" for h in s["history"])
+
+
+def test_quick_best_case_runs_with_drilljax_simulate(quick_a):
+    out, s, _ = quick_a
+    p = subprocess.run([sys.executable, "-m", "drilljax.cli", "simulate", str(out / "best.toml"), "--json",
+                        "--no-progress"], cwd=ROOT, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr[-2000:]
+    summ = json.loads(p.stdout)
+    assert summ["ok"] and "D" in summ["amplitude_mm"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,extra", [("b_torsional_damper", ()), ("c_clearance", ()),
+                                        ("d_robust_rpm", ("--values", "85,95"))])
+def test_quick_other_studies(name, extra, tmp_path):
+    out = tmp_path / "out"
+    s, _ = quick(name, out, *extra)
+    check_outputs(out, s, name)
+    if name == "b_torsional_damper":
+        assert s["free"] == ["damper_inertia", "damper_friction", "damper_damping"]
+        assert {"bit_speed_range", "bit_rpm_min", "bit_rpm_max"} <= set(s["show"])
+    if name == "c_clearance":
+        assert s["method"] == "auto"
+        for h in s["history"]:  # a steady gradient is only used where the fixed point is stable
+            assert h["method"] == "steady" or h["reason"].startswith("steady:") or h["flagged"]
+    if name == "d_robust_rpm":
+        assert s["objective"]["robust"] == dict(key="operation.rpm", values=[85.0, 95.0], reduce="mean")
+        assert len(s["verification"]["designs"]["best"]["per_value_objective"]) == 2
