@@ -69,7 +69,7 @@ def _central(f, x, h):
 
 
 @pytest.mark.parametrize("key, x0, h", [("impactors.clearance", 0.003, 2e-5), ("operation.rpm", 91.0, 0.05),
-                                        ("impactors.friction", 0.4, 1e-3)])
+                                        ("unbalance.eccentricity", 0.002, 2e-5)])
 def test_implicit_gradient_matches_central_differences(riding, key, x0, h):
     f = jax.jit(lambda x: steady_metrics(dj.replace(riding, key, x))["rms_D"])
     g = float(jax.jit(jax.grad(lambda x: steady_metrics(dj.replace(riding, key, x))["rms_D"]))(x0))
