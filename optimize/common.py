@@ -818,9 +818,9 @@ def plot(summary: dict, path: Path):
     ax.axhline(0, color="k", lw=0.8)
     ax.set_xticks(x, labels, fontsize=7, rotation=25, ha="right")
     ax.set_ylabel("best - other (% of |other|)")
-    ax.set_title(f"independent re-simulation: {v['ok_starts']} fresh starts, {v['lateral_modes']}/"
+    ax.set_title(f"independent re-simulation: {v['ok_starts']} fresh starts, {v['duration']:g} s, {v['lateral_modes']}/"
                  f"{v['torsional_modes']} modes, rtol {v['rtol']:.0e}, smoothing / 2; paired mean, 95 % CI",
-                 fontsize=9)
+                 fontsize=8)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
