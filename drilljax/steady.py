@@ -26,6 +26,8 @@ pinned to the top-drive speed. Neither changes a fixed point that has contact.
 
 from __future__ import annotations
 
+import functools
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -254,17 +256,24 @@ def steady_gradient(case_fn, params, metric: str = "rms_D"):
     """
     from .gradients import GradientEstimate
 
-    def f(p):
-        m = steady_metrics(case_fn(p))
-        return m[metric], m
-
-    (value, m), grad = _steady_value_and_grad(f, params)
+    (value, m), grad = _steady_value_and_grad(_metric_fn(case_fn, metric), params)
     ok, stable = bool(m["ok"]), bool(m["stable"])
     reason = "" if ok and stable else ("fixed point not reached" if not ok else
                                        f"fixed point unstable (max Re = {float(m['max_real_eig']):.3g} /s)")
     return GradientEstimate(value=value, grad=grad, stderr=jax.tree.map(jnp.zeros_like, grad),
                             value_stderr=jnp.zeros(()), runs=1, pairs=0, ok=ok, flagged=bool(reason),
                             reason=reason, method="steady")
+
+
+@functools.lru_cache(maxsize=64)
+def _metric_fn(case_fn, metric: str):
+    """One function object per (case_fn, metric), so the jitted gradient compiles once."""
+
+    def f(p):
+        m = steady_metrics(case_fn(p))
+        return m[metric], m
+
+    return f
 
 
 @eqx.filter_jit
