@@ -11,9 +11,10 @@ be trusted):
   numbers: the same PRNG key for `drilljax.objectives.run`), so that what the
   start contributes to the objective cancels in the difference. Pairs are
   `jax.vmap`\ ped in batches and added until the standard error is small enough.
-- `ad_gradient`: plain automatic differentiation through one simulation, with a
-  **guard** that measures how fast the trajectory's tangent grows and flags the
-  gradient when it is larger than any smooth response would give.
+- `ad_gradient` (`drilljax.autodiff`, re-exported here): plain automatic
+  differentiation through one simulation, with a **guard** that measures how fast
+  the trajectory's tangent grows and flags the gradient when it is larger than any
+  smooth response would give.
 
 `objective_fn` glues a `DesignSpace`, a base case and an objective into the
 ``f(params, key) -> (value, ok)`` that `spsa` takes, and `central_differences`
@@ -32,69 +33,20 @@ finite-difference estimator with common random numbers measures directly.
 from __future__ import annotations
 
 import functools
-import math
 from collections.abc import Callable
 
-import diffrax
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jax.flatten_util import ravel_pytree
 
+from .autodiff import DEFAULT_GROWTH_THRESHOLD, GUARD_CHANNELS, ad_gradient
 from .case import Case
-from .dynamics import build_vector_field
-from .ensemble import random_initial_state
+from .estimate import GradientEstimate
 from .objectives import Objective, run
-from .simulate import result_message, simulate
 
-
-class GradientEstimate(eqx.Module):
-    """A gradient estimate with its uncertainty and cost.
-
-    - ``value``: the objective at the parameters (see the estimator for what exactly);
-    - ``grad``: pytree like the parameters; ``stderr``: pytree like ``grad``, the standard
-      error of each component (for `spsa` from the spread of the per-pair estimates; for
-      `ad_gradient` zero: an exact derivative of one run, whose trust is the guard's);
-    - ``value_stderr``: standard error of ``value`` (zero for one deterministic run);
-    - ``runs``: forward simulations run (for `spsa` every run of every batch, discarded padding
-      and failed pairs included: the cost; for `ad_gradient` see there);
-    - ``pairs``: antithetic pairs in the estimate (`spsa`; 0 for `ad_gradient`);
-    - ``ok``: every run succeeded; ``converged``: the stopping rule was met (`spsa`);
-    - ``flagged`` and ``reason``: set when the estimate should not be used (too many failed
-      runs, a failed solve, non-finite numbers, tangent growth over the guard's threshold);
-    - ``growth``, ``growth_rate``: the AD guard's tangent growth and rate (1/s); NaN for `spsa`.
-    """
-
-    value: jax.Array
-    grad: dict
-    stderr: dict
-    value_stderr: jax.Array
-    runs: int = eqx.field(static=True)
-    pairs: int = eqx.field(static=True)
-    ok: bool = eqx.field(static=True)
-    flagged: bool = eqx.field(static=True)
-    reason: str = eqx.field(static=True, default="")
-    converged: bool = eqx.field(static=True, default=True)
-    method: str = eqx.field(static=True, default="")
-    growth: float = eqx.field(static=True, default=math.nan)
-    growth_rate: float = eqx.field(static=True, default=math.nan)
-
-    @property
-    def relative_stderr(self) -> float:
-        """``||stderr|| / ||grad||`` (Euclidean norms over all components)."""
-        g = np.asarray(ravel_pytree(self.grad)[0])
-        s = np.asarray(ravel_pytree(self.stderr)[0])
-        n = np.linalg.norm(g)
-        return float(np.linalg.norm(s) / n) if n > 0 else math.inf
-
-    def __str__(self) -> str:
-        g = np.asarray(ravel_pytree(self.grad)[0])
-        s = np.asarray(ravel_pytree(self.stderr)[0])
-        comps = ", ".join(f"{a:.4g} +/- {b:.2g}" for a, b in zip(g, s, strict=True))
-        flag = f"  FLAGGED: {self.reason}" if self.flagged else ""
-        return (f"{self.method}: value {float(self.value):.6g} +/- {float(self.value_stderr):.2g}, "
-                f"grad [{comps}], {self.runs} runs, {self.pairs} pairs{flag}")
+__all__ = ["DEFAULT_GROWTH_THRESHOLD", "GUARD_CHANNELS", "GradientEstimate", "ad_gradient", "central_differences",
+           "objective_fn", "spsa"]
 
 
 # --- stochastic (SPSA) estimator -----------------------------------------------------------------
@@ -372,165 +324,3 @@ def objective_fn(base_case: Case, space, objective, *, duration: float | None = 
         return objective(case, key)
 
     return f
-
-
-# --- plain AD with a tangent-growth guard ----------------------------------------------------------
-
-GUARD_CHANNELS = ("lateral", "bit_speed", "damper_speed", "impactor_rel")
-DEFAULT_GROWTH_THRESHOLD = 1e3
-
-
-def _start(case: Case, key, spread: float):
-    return None if key is None else random_initial_state(build_vector_field(case), key, case.simulation.start, spread)
-
-
-def _tangent_norms(primal: dict, tangent: dict):
-    """Relative tangent size at each output time: for each channel of `GUARD_CHANNELS`, the RMS
-    over its components of ``tangent / scale`` with ``scale`` the RMS of the primal channel over
-    the whole run; the largest channel at each time."""
-    rows = []
-    for c in GUARD_CHANNELS:
-        if c not in primal or primal[c].size == 0:
-            continue
-        y, dy = primal[c], tangent[c]
-        y2 = y.reshape(y.shape[0], -1)
-        dy2 = dy.reshape(dy.shape[0], -1)
-        scale = jnp.sqrt(jnp.mean(y2**2)) + 1e-300
-        rows.append(jnp.sqrt(jnp.mean(dy2**2, axis=1)) / scale)
-    return jnp.max(jnp.stack(rows), axis=0)
-
-
-@functools.lru_cache(maxsize=16)
-def _ad_fns(case_fn: Callable, objective: Objective, duration, spread: float):
-    def value(params, key):
-        case = case_fn(params)
-        r = simulate(case, duration, y0=_start(case, key, spread), window_only=True)
-        return objective(case, r), (r.ok, r.result)
-
-    def trajectory(params, key):
-        case = case_fn(params)
-        r = simulate(case, duration, y0=_start(case, key, spread), adjoint=diffrax.ForwardMode())
-        return {c: r.outputs[c] for c in GUARD_CHANNELS}, (objective(case, r), r.ok, r.result, r.ts)
-
-    @jax.jit
-    def reverse(params, key):
-        (v, (ok, code)), g = jax.value_and_grad(value, has_aux=True)(params, key)
-        return v, g, ok, code
-
-    @jax.jit
-    def guard(params, key, direction):
-        primal, tangent, (v, ok, code, ts) = jax.jvp(lambda p: trajectory(p, key), (params,), (direction,),
-                                                     has_aux=True)
-        return _tangent_norms(primal, tangent), ts, ok, code
-
-    @jax.jit
-    def forward(params, key, basis):
-        """Every basis direction at once: the objective's tangents (the gradient) and the
-        trajectory's (the guard), in one vmapped forward-mode solve."""
-
-        def obj(p):
-            traj, (v, ok, code, ts) = trajectory(p, key)
-            return v, traj, ok, code, ts
-
-        def one(t):
-            (v, traj, ok, code, ts), (dv, dtraj, *_) = jax.jvp(obj, (params,), (t,))
-            return v, dv, _tangent_norms(traj, dtraj), ok, code, ts
-
-        v, dv, norms, ok, code, ts = jax.vmap(one)(basis)
-        return v[0], dv, jnp.max(norms, axis=0), ok[0], code[0], ts[0]
-
-    return reverse, guard, forward
-
-
-def _growth_rate(ts: np.ndarray, n: np.ndarray) -> float:
-    """Least-squares slope of ``log n(t)`` over the second half of the run (1/s): a finite-time
-    Lyapunov-like exponent of the tangent (~0 for a smooth, settled response)."""
-    m = (ts >= ts[-1] / 2) & (n > 0) & np.isfinite(n)
-    if m.sum() < 3:
-        return math.nan
-    return float(np.polyfit(ts[m], np.log(n[m]), 1)[0])
-
-
-def ad_gradient(case_fn: Callable[..., Case], objective: Objective, params, *, key=None,
-                duration: float | None = None, growth_threshold: float = DEFAULT_GROWTH_THRESHOLD,
-                mode: str = "reverse", spread: float = 0.9) -> GradientEstimate:
-    r"""Exact gradient of `objective` for one simulation of ``case_fn(params)``, with a guard.
-
-    **Arguments:** `case_fn` maps the parameter pytree to a `Case` (e.g.
-    ``lambda z: space.apply_unconstrained(base, z)``); `objective` is an `Objective`; `key`
-    draws the random start (`drilljax.objectives.run`; ``None``: the case's own start);
-    `duration` overrides the case's; `mode` is ``"reverse"`` (`jax.value_and_grad` through the
-    solve with diffrax's default `RecursiveCheckpointAdjoint`, plus one forward-mode solve for
-    the guard along the gradient's direction) or ``"forward"`` (one vmapped `jax.jvp` per
-    parameter with `diffrax.ForwardMode`, which gives the gradient and the guard's tangents in
-    the same solves; cheaper for a few parameters).
-
-    **Guard.** The trajectory's tangent ``delta y(t) = (d y(t) / d params) v`` along a unit
-    direction ``v`` (the normalised gradient in reverse mode; every unit basis vector in forward
-    mode, taking the largest) is computed at every output time for the lateral displacements,
-    bit and damper speeds and impactor positions, each channel divided by the RMS of the channel
-    itself over the run. ``growth`` is the largest of these relative tangents over the run: how
-    many times its own size the trajectory moves per unit change of the (unconstrained)
-    parameters. ``growth_rate`` is the slope of its logarithm over the second half (1/s).
-
-    A smooth, well-posed response moves by O(1) of its size per unit of an unconstrained
-    parameter (a logit or softmax unit spans a good part of the parameter's range), by O(100)
-    on a sharp resonance (1/damping ratio); a diverging tangent grows like ``exp(lambda t)``
-    through impacts. Measured along the clearance (`da` from rest, random starts, 8 lateral
-    modes): 0.04 for 0.3 s without impactors; 1.0-1.6 for 0.3 s with them; 1e2 and 2e4 (two
-    starts) for 1 s; 2e5 and 2e17 for 2 s (rates 8-30 /s); the full `da` for 1 s: ~1e4. The
-    default threshold ``1e3`` (`DEFAULT_GROWTH_THRESHOLD`) lies between smooth responses and
-    these: above it the derivative of this one trajectory says more about its divergence than
-    about the ensemble-mean slope a designer wants, and the linearisation holds only for steps
-    below ~1e-3 in the parameters. The gradient is then flagged (and still returned); use
-    `spsa` instead. Around 1 s of impacts the verdict depends on the start: AD through impacts
-    is only for windows of a few tenths of a second.
-
-    Also flagged: a failed solve or a non-finite gradient. ``runs`` counts the simulations
-    integrated, not their tangent or adjoint passes: reverse 2 (the gradient's, whose backward
-    pass costs a few forward runs more, and the guard's forward-mode solve), forward 1 (one solve
-    carrying one tangent per parameter). `benchmarks/bench_gradients.py` measures the real cost.
-
-    The jitted functions are cached per ``(case_fn, objective, duration, spread)``: pass the
-    same `case_fn` object on every call (not a fresh lambda) to compile once.
-    """
-    if mode not in ("reverse", "forward"):
-        raise ValueError(f"mode: must be 'reverse' or 'forward', got {mode!r}")
-    reverse, guard, forward = _ad_fns(case_fn, objective, duration, float(spread))
-    params = jax.tree.map(lambda x: jnp.asarray(x, dtype=float), params)
-    flat, unravel = ravel_pytree(params)
-    d = flat.shape[0]
-    if mode == "reverse":
-        v, g, ok, code = reverse(params, key)
-        gflat = np.asarray(ravel_pytree(g)[0])
-        gn = np.linalg.norm(gflat)
-        dirn = gflat / gn if np.isfinite(gn) and gn > 0 else np.ones(d) / np.sqrt(d)
-        norms, ts, ok2, _ = guard(params, key, unravel(jnp.asarray(dirn)))
-        ok = bool(ok) and bool(ok2)
-        runs = 2
-    else:
-        v, dv, norms, ok, code, ts = forward(params, key, jax.vmap(unravel)(jnp.eye(d)))
-        g = unravel(dv)
-        gflat = np.asarray(dv)
-        ok = bool(ok)
-        runs = 1
-    norms, ts = np.asarray(norms), np.asarray(ts)
-    growth = float(np.max(norms)) if np.all(np.isfinite(norms)) else math.inf
-    rate = _growth_rate(ts, norms)
-    reasons = []
-    if not ok:
-        reasons.append(f"simulation failed: {result_message(int(code))}")
-    if not np.all(np.isfinite(gflat)):
-        reasons.append("non-finite gradient")
-    if not growth <= growth_threshold:
-        reasons.append(f"tangent growth {growth:.3g} > {growth_threshold:.3g} (rate {rate:.3g}/s): "
-                       "the trajectory diverges; use spsa")
-    zero = jax.tree.map(jnp.zeros_like, g)
-    return GradientEstimate(
-        value=jnp.asarray(v), grad=g, stderr=zero, value_stderr=jnp.zeros(()), runs=runs, pairs=0, ok=ok,
-        flagged=bool(reasons), reason="; ".join(reasons), method=f"ad-{mode}", growth=growth, growth_rate=rate,
-    )
-
-
-__all__ = ["GradientEstimate", "spsa", "central_differences", "objective_fn", "ad_gradient",
-           "DEFAULT_GROWTH_THRESHOLD"]

@@ -25,6 +25,9 @@ and the padding dropped. All chunks have one shape, so one compilation serves th
 whole sweep, and the layout does not depend on the device count, so a sweep may
 be resumed on another machine.
 
+Grids are parsed and checked in `drilljax.grid`, checkpoints kept by `drilljax.checkpoint`;
+their public names are re-exported here.
+
 Checkpoints: with an output file, every finished chunk is saved as
 ``OUT.partial/chunk_NNNNN.npz`` beside a ``manifest.json`` (grid values, case hash,
 method, ensemble, seed, chunk layout). Rerunning the same sweep skips the chunks
@@ -49,17 +52,11 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import hashlib
-import itertools
 import json
 import math
-import os
 import shutil
 import sys
-import tempfile
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
-from pathlib import Path
+from collections.abc import Callable
 
 import equinox as eqx
 import jax
@@ -70,8 +67,14 @@ from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
 from . import _config  # noqa: F401  (float64)
-from .case import Case, get, replace
+from .case import Case, replace
+from .checkpoint import _checkpoint_chunk, _open_checkpoint, _save_chunk, case_hash, checkpoint_dir
 from .ensemble import ensemble_keys
+from .grid import Axis, SweepError, _as_axes, check_axis, check_corners, parse_grid, prepare
+
+__all__ = ["Axis", "METHODS", "STATUS_OK", "STATUS_NONFINITE", "STATUS_NOT_OK", "STATUS_UNSTABLE", "SweepError",
+           "batch_function", "case_hash", "check_axis", "check_corners", "checkpoint_dir", "chunk_layout",
+           "default_chunk", "parse_grid", "prepare", "run_chunk", "steady", "summary_line", "sweep", "transient"]
 
 STATUS_OK = 0
 STATUS_NONFINITE = -1
@@ -81,13 +84,6 @@ CHECKPOINT_FORMAT = 1
 MAX_CHUNK_PER_DEVICE = {"cpu": 64}  # other platforms: 4096
 MEMORY_BUDGET_CPU = 1 << 30  # bytes of saved outputs per device and chunk
 MEMORY_FRACTION_ACCELERATOR = 0.3  # of the device's memory
-
-
-class SweepError(ValueError):
-    """Bad sweep input or a checkpoint that does not match; the message is one line."""
-
-
-# --- methods -----------------------------------------------------------------------------------
 
 
 def transient(case: Case, key=None) -> dict:
@@ -121,144 +117,6 @@ def _check_method(method: str) -> Callable:
     if method == "steady":
         _steady_metrics()
     return METHODS[method]
-
-
-# --- the grid ----------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Axis:
-    """One grid axis: a case key and its values (SI)."""
-
-    key: str
-    values: tuple[float, ...]
-    unit: str = ""
-
-    @classmethod
-    def range(cls, key: str, lo: float, hi: float, n: int) -> Axis:
-        """``n`` values from `lo` to `hi` (``n = 1``: `lo`)."""
-        return cls(key, tuple(float(v) for v in (np.linspace(lo, hi, n) if n > 1 else [lo])))
-
-    @property
-    def size(self) -> int:
-        return len(self.values)
-
-
-def parse_grid(text: str) -> Axis:
-    """Parse ``KEY=LO:HI:N`` (LO < HI, N >= 1; N = 1 means LO)."""
-    if "=" not in text:
-        raise SweepError(f"--grid {text}: must read KEY=LO:HI:N")
-    key, spec = (s.strip() for s in text.split("=", 1))
-    parts = spec.split(":")
-    if not key or len(parts) != 3:
-        raise SweepError(f"--grid {text}: must read KEY=LO:HI:N")
-    bounds = []
-    for name, p in zip(("LO", "HI"), parts[:2], strict=True):
-        try:
-            v = float(p)
-        except ValueError:
-            raise SweepError(f"--grid {key}: {name} {p.strip()!r} is not a number") from None
-        if not math.isfinite(v):
-            raise SweepError(f"--grid {key}: {name} must be finite, got {p.strip()}")
-        bounds.append(v)
-    lo, hi = bounds
-    try:
-        n = int(parts[2])
-    except ValueError:
-        raise SweepError(f"--grid {key}: N must be an integer, got {parts[2].strip()!r}") from None
-    if n < 1:
-        raise SweepError(f"--grid {key}: N must be at least 1, got {n}")
-    if not lo < hi:
-        raise SweepError(f"--grid {key}: LO must be smaller than HI, got {lo:g} >= {hi:g}")
-    return Axis.range(key, lo, hi, n)
-
-
-def _as_axes(grid) -> list[Axis]:
-    if isinstance(grid, Mapping):
-        axes = [Axis(k, tuple(float(v) for v in np.atleast_1d(np.asarray(vals, dtype=float))))
-                for k, vals in grid.items()]
-    else:
-        axes = [parse_grid(a) if isinstance(a, str) else a for a in grid]
-    if not axes:
-        raise SweepError("--grid: give at least one axis KEY=LO:HI:N")
-    seen = set()
-    for a in axes:
-        if a.key in seen:
-            raise SweepError(f"--grid {a.key}: given more than once")
-        seen.add(a.key)
-        if a.size < 1:
-            raise SweepError(f"--grid {a.key}: no values")
-    return axes
-
-
-def check_axis(case: Case, axis: Axis) -> Axis:
-    """Check that `axis` names a float leaf of `case` and that its values are admissible
-    (finite, within the key's bounds); returns it with its unit."""
-    from .casefile import CaseError, _schema_at, _value
-    from .schema import Key
-
-    key = axis.key
-    spec = _schema_at(key.split("."))
-    if not isinstance(spec, Key):
-        raise SweepError(f"--grid {key}: unknown key")
-    if spec.kind != "float":
-        raise SweepError(f"--grid {key}: not a number ({spec.kind}); only float values can be swept")
-    try:
-        leaf = get(case, key)
-    except (AttributeError, KeyError, StopIteration, TypeError):
-        raise SweepError(f"--grid {key}: the case has no such value") from None
-    if not isinstance(leaf, jax.Array) or jnp.shape(leaf) != ():
-        raise SweepError(f"--grid {key}: fixed when the case is built (it shapes the program), "
-                         f"so it cannot be swept; set it with --set")
-    for v in axis.values:
-        try:
-            _value(key, spec, v)
-        except CaseError as e:
-            raise SweepError(f"--grid {e}") from None
-    return Axis(key, axis.values, spec.unit)
-
-
-def check_corners(raw: dict, axes: Sequence[Axis]) -> None:
-    """Validate the case at every corner of the grid box (e.g. an inner diameter swept past
-    the outer one) with the case-file checks; `raw` is the case dict before validation."""
-    from .casefile import CaseError, apply_override, resolve
-
-    ends = [sorted({min(a.values), max(a.values)}) for a in axes]
-    corners = itertools.product(*ends) if len(axes) <= 10 else (
-        tuple(v if i == j else a.values[0] for j, a in enumerate(axes)) for i in range(len(axes)) for v in ends[i])
-    for corner in corners:
-        d = raw
-        try:
-            for a, v in zip(axes, corner, strict=True):
-                d = apply_override(d, f"{a.key}={v!r}")
-            resolve(d)
-        except CaseError as e:
-            at = ", ".join(f"{a.key}={v:g}" for a, v in zip(axes, corner, strict=True))
-            raise SweepError(f"--grid: the design {at} is invalid: {e}") from None
-
-
-def prepare(source, overrides: Sequence[str], grid: Sequence[str], duration: float | None = None):
-    """What the CLI needs from its arguments: ``(case, axes, case_toml)``. Reads the case with
-    its ``KEY=VALUE`` overrides, sets ``simulation.duration`` (shortening the window to fit),
-    parses the grid and checks it against the case; raises `CaseError` or `SweepError` (one
-    line) before anything is computed or written."""
-    from .casefile import apply_override, build, read_case_dict, resolve, to_toml
-
-    axes = _as_axes(grid)  # syntax first: a malformed --grid is reported before the case is read
-    raw = read_case_dict(source)
-    for o in overrides:
-        raw = apply_override(raw, o)
-    if duration is not None:
-        if not duration > 0:
-            raise SweepError(f"--duration: must be positive, got {duration}")
-        window = resolve(raw)["simulation"]["window"]
-        raw = {**raw, "simulation": {**raw.get("simulation", {}), "duration": float(duration),
-                                     "window": min(window, float(duration))}}
-    resolved = resolve(raw)
-    case = build(resolved)
-    axes = [check_axis(case, a) for a in axes]
-    check_corners(raw, axes)
-    return case, axes, to_toml(resolved)
 
 
 # --- batches -----------------------------------------------------------------------------------
@@ -318,82 +176,6 @@ def chunk_layout(total: int, chunk: int) -> tuple[int, int]:
     """``(n_chunks, size)``: `total` runs in equal chunks of at most `chunk` (the last may be short)."""
     n = math.ceil(total / chunk)
     return n, math.ceil(total / n)
-
-
-def case_hash(case: Case) -> str:
-    """SHA-256 of a case: its tree structure (static fields included) and leaf values."""
-    leaves, tree = jax.tree.flatten(case)
-    h = hashlib.sha256(str(tree).encode())
-    for x in leaves:
-        a = np.asarray(x)
-        h.update(f"{a.dtype}{a.shape}".encode())
-        h.update(a.tobytes())
-    return h.hexdigest()
-
-
-# --- checkpoints -------------------------------------------------------------------------------
-
-
-def checkpoint_dir(out) -> Path:
-    """Where the chunks of a sweep writing `out` are kept: ``OUT.partial/``."""
-    return Path(str(out) + ".partial")
-
-
-def _atomic(path: Path, write) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-
-
-def _checkpoint_chunk(folder: Path | None) -> int | None:
-    """The chunk size recorded in an existing checkpoint, if any."""
-    try:
-        return int(json.loads((folder / "manifest.json").read_text())["chunk_size"])
-    except (TypeError, OSError, ValueError, KeyError):
-        return None
-
-
-def _open_checkpoint(folder: Path, manifest: dict) -> dict[int, dict]:
-    """Create the checkpoint folder or check the one there; returns the finished chunks."""
-    mpath = folder / "manifest.json"
-    if folder.exists():
-        try:
-            old = json.loads(mpath.read_text())
-        except (OSError, ValueError):
-            raise SweepError(f"{folder}: not a readable sweep checkpoint (no valid manifest.json); "
-                             f"delete it or choose another --out") from None
-        if old != manifest:
-            diff = sorted(k for k in set(old) | set(manifest) if old.get(k) != manifest.get(k))
-            raise SweepError(f"{folder}: a checkpoint of a different sweep ({', '.join(diff)} "
-                             f"{'differs' if len(diff) == 1 else 'differ'}); "
-                             f"delete it to start again or choose another --out")
-    else:
-        folder.parent.mkdir(parents=True, exist_ok=True)
-        folder.mkdir()
-        _atomic(mpath, lambda p: Path(p).write_text(json.dumps(manifest, indent=1)))
-    done = {}
-    for i in range(manifest["n_chunks"]):
-        f = folder / f"chunk_{i:05d}.npz"
-        if f.exists():
-            try:
-                with np.load(f) as z:
-                    done[i] = {k: z[k] for k in z.files}
-            except (OSError, ValueError):
-                continue  # unreadable: computed again
-    return done
-
-
-def _save_chunk(folder: Path, i: int, arrays: dict) -> None:
-    def write(tmp):
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
-
-    _atomic(folder / f"chunk_{i:05d}.npz", write)
 
 
 # --- the sweep ---------------------------------------------------------------------------------
@@ -610,7 +392,3 @@ def summary_line(ds: xr.Dataset, out) -> str:
     bad = int((ds["status"].values != 0).sum())
     return (f"{out}: {designs} designs x {ds.sizes.get('ensemble', 1)} starts = {runs} runs, {bad} failed; "
             f"{ds.attrs['chunks_computed']} chunks computed, {ds.attrs['chunks_resumed']} resumed")
-
-
-__all__ = ["sweep", "Axis", "parse_grid", "check_axis", "prepare", "METHODS", "SweepError", "batch_function",
-           "default_chunk", "chunk_layout", "checkpoint_dir", "run_chunk", "transient", "steady"]
