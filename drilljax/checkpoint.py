@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import jax
@@ -17,6 +15,7 @@ import numpy as np
 
 from .case import Case
 from .grid import SweepError
+from .results import write_atomic
 
 
 def case_hash(case: Case) -> str:
@@ -33,17 +32,6 @@ def case_hash(case: Case) -> str:
 def checkpoint_dir(out) -> Path:
     """Where the chunks of a sweep writing `out` are kept: ``OUT.partial/``."""
     return Path(str(out) + ".partial")
-
-
-def _atomic(path: Path, write) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 def _checkpoint_chunk(folder: Path | None) -> int | None:
@@ -71,7 +59,7 @@ def _open_checkpoint(folder: Path, manifest: dict) -> dict[int, dict]:
     else:
         folder.parent.mkdir(parents=True, exist_ok=True)
         folder.mkdir()
-        _atomic(mpath, lambda p: Path(p).write_text(json.dumps(manifest, indent=1)))
+        write_atomic(mpath, lambda p: Path(p).write_text(json.dumps(manifest, indent=1)))
     done = {}
     for i in range(manifest["n_chunks"]):
         f = folder / f"chunk_{i:05d}.npz"
@@ -89,4 +77,4 @@ def _save_chunk(folder: Path, i: int, arrays: dict) -> None:
         with open(tmp, "wb") as fh:
             np.savez(fh, **arrays)
 
-    _atomic(folder / f"chunk_{i:05d}.npz", write)
+    write_atomic(folder / f"chunk_{i:05d}.npz", write)
