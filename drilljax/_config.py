@@ -1,22 +1,53 @@
-"""Global JAX configuration: drilljax computes in float64 everywhere.
+"""Process-wide JAX configuration: float64 everywhere, and a CPU thread pool that cannot wedge.
 
-On the CPU, XLA's multi-threaded Eigen pool has been seen to wedge while a vmapped batch of
-simulations is being read back: every worker thread parked waiting for work, the caller
-waiting for the result, forever (jaxlib 0.10.2, two processes sharing two cores). drilljax's
-programs are long chains of small operations that gain nothing from intra-op threads
-(a batch of 8 two-second `da` runs: 10.75 s with the pool, 10.70 s without, one core), so
-drilljax turns the pool off by adding ``--xla_cpu_multi_thread_eigen=false`` to
-``XLA_FLAGS`` before the backend starts. A value of the flag already in ``XLA_FLAGS`` is left
-as it is, and ``DRILLJAX_XLA_EIGEN_THREADS=1`` keeps the pool. The flag only reaches XLA if
-drilljax is imported before the first JAX computation of the process.
+**The CPU pool.** With jaxlib 0.10.2, batched LAPACK kernels on the CPU split their batch into
+tasks on XLA's intra-op thread pool and then block that thread until the tasks are done
+(``ParallelBatchMap``). When as many such kernels run at once as the pool has threads, every
+thread waits and none runs the tasks: the process hangs for good, all threads asleep. drilljax
+runs into this whenever a vmapped batch changes the model's matrices, e.g. an spsa gradient or a
+sweep over impactor masses (the impactors' weight changes the stress stiffening and so the
+modal basis): on a 2-core machine, 2 of 3 `optimize/a_masses.py --quick` runs hung, with gdb
+showing both pool threads in ``EigenvalueDecompositionSymmetric`` → ``ParallelBatchMap`` →
+``BlockingCounter::Wait``. With a pool of one thread the kernels run their batch inline and
+cannot block (3 of 3 and again 3 of 3 runs finished).
+
+So, on the CPU, drilljax sets ``PJRT_NPROC=1`` (the size XLA gives its CPU pools) before the
+backend starts. drilljax's programs are long chains of small operations that gain little from
+that pool; what it costs is parallelism between forced host devices (a sweep sharded over 2 of
+them on 2 cores: 4.76 s against 3.79 s with a pool of two). It is left alone if ``PJRT_NPROC`` or ``NPROC`` is set already (``PJRT_NPROC`` = the number
+of cores restores XLA's default), or if an accelerator plugin is installed and ``JAX_PLATFORMS``
+is not ``cpu``. It only takes effect if drilljax
+is imported before the first JAX computation of the process.
 """
 
+import importlib.util
 import os
+import pkgutil
 
-_EIGEN_FLAG = "--xla_cpu_multi_thread_eigen"
-if os.environ.get("DRILLJAX_XLA_EIGEN_THREADS") != "1" and _EIGEN_FLAG not in os.environ.get("XLA_FLAGS", ""):
-    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {_EIGEN_FLAG}=false".strip()
 
-import jax  # noqa: E402  (after XLA_FLAGS)
+def _accelerator_plugin_installed() -> bool:
+    """Whether a PJRT plugin (CUDA, ROCm, ...) or libtpu is installed."""
+    try:
+        import jax_plugins  # namespace package of the PJRT plugins
+    except ImportError:
+        pass
+    else:
+        if any(True for _ in pkgutil.iter_modules(jax_plugins.__path__)):
+            return True
+    return any(importlib.util.find_spec(m) is not None
+               for m in ("jax_cuda12_plugin", "jax_cuda13_plugin", "jax_rocm7_plugin", "libtpu"))
+
+
+def _one_thread_cpu_pool() -> bool:
+    if "PJRT_NPROC" in os.environ or "NPROC" in os.environ:
+        return False
+    platforms = os.environ.get("JAX_PLATFORMS", "").strip().lower()
+    return platforms == "cpu" or (not platforms and not _accelerator_plugin_installed())
+
+
+if _one_thread_cpu_pool():
+    os.environ["PJRT_NPROC"] = "1"
+
+import jax  # noqa: E402  (after PJRT_NPROC)
 
 jax.config.update("jax_enable_x64", True)
