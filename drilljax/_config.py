@@ -14,10 +14,10 @@ cannot block (3 of 3 and again 3 of 3 runs finished).
 So, on the CPU, drilljax sets ``PJRT_NPROC=1`` (the size XLA gives its CPU pools) before the
 backend starts. drilljax's programs are long chains of small operations that gain little from
 that pool; what it costs is parallelism between forced host devices (a sweep sharded over 2 of
-them on 2 cores: 4.76 s against 3.79 s with a pool of two). It is left alone if ``PJRT_NPROC`` or ``NPROC`` is set already (``PJRT_NPROC`` = the number
-of cores restores XLA's default), or if an accelerator plugin is installed and ``JAX_PLATFORMS``
-is not ``cpu``. It only takes effect if drilljax
-is imported before the first JAX computation of the process.
+them on 2 cores: 4.76 s against 3.79 s with a pool of two). It is left alone if ``PJRT_NPROC``
+or ``NPROC`` is set already (``PJRT_NPROC`` = the number of cores restores XLA's default), or
+if an accelerator plugin is installed and ``JAX_PLATFORMS`` is not ``cpu``. It only takes
+effect if drilljax is imported before the first JAX computation of the process.
 """
 
 import importlib.util
