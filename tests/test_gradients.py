@@ -194,6 +194,7 @@ def test_spsa_agrees_with_central_differences_on_a_simulation():
             assert 0.5 < g / g_fd < 2.0, name
 
 
+@pytest.mark.slow  # ~40 s; the guard's trip on an impacting transient stays in the fast suite
 def test_ad_guard_passes_a_smooth_run_and_matches_finite_differences():
     """No impactors, 0.3 s from rest: the tangent stays small, the guard passes, and the reverse-
     mode gradient of the stick-slip severity matches central differences (of the values the

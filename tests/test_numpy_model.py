@@ -65,7 +65,7 @@ def _blocks(vf):
     return dict(zip(names, zip(edges[:-1], edges[1:], strict=True), strict=True))
 
 
-@pytest.mark.parametrize("seed, bit_speed", enumerate([None, 0.0, 3e-3, -2e-2, 0.4]))
+@pytest.mark.parametrize("seed, bit_speed", list(enumerate([None, 0.0, 3e-3, -2e-2, 0.4])))
 def test_numpy_rhs_matches_jax(fields, seed, bit_speed):
     """Random states, the bit free (None) or held at a speed near or at zero (stick) or sliding."""
     vf, jax_rhs, np_rhs = fields

@@ -89,6 +89,7 @@ def _short(case_name, extra, T=0.3):
                                             f"simulation.window={T / 2}", "simulation.save_rate=2000.0"] + extra))
 
 
+@pytest.mark.slow  # ~30 s; tests/test_sweep.py::test_vmap_equals_loop checks vmap against a loop in the fast suite
 def test_vmap_over_clearance_equals_loop():
     # Tight tolerance and a short window: impacts are chaotic, so round-off differences between the
     # batched and the single program would otherwise grow to the size of the solution.
@@ -117,7 +118,9 @@ def _smooth_metric(case):
 GRAD_CASES = [
     ("impactors.clearance", 0.008, 8e-6, 2e-2, 0.1,
      ["smoothing.gap=1e-4", "smoothing.sliding_speed=0.1"]),
-    ("torsional_damper.inertia", 0.4, 4e-4, 1e-4, 0.3, ["impactors.enabled=false", "simulation.start='rest'"]),
+    pytest.param("torsional_damper.inertia", 0.4, 4e-4, 1e-4, 0.3,
+                 # ~35 s; the clearance case keeps a transient gradient in the fast suite
+                 ["impactors.enabled=false", "simulation.start='rest'"], marks=pytest.mark.slow),
 ]
 
 
@@ -222,6 +225,7 @@ def test_failed_solve_is_reported_and_writes_nothing(tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.slow  # ~90 s: three refinements of a full run; benchmarks/convergence.py prints the study
 def test_convergence_under_refinement():
     """ROB with impactors: each numerical refinement moves every metric by less than 1 %.
 
@@ -237,7 +241,7 @@ def test_convergence_under_refinement():
 
 @pytest.mark.parametrize("case_name, point, extra", [
     ("rob", "B", []),
-    ("rob", "C", []),
+    pytest.param("rob", "C", [], marks=pytest.mark.slow),  # the same run as rob-B, read at C
     ("da", "D", ["simulation.duration=6.0"]),
 ])
 def test_impactors_reduce_whirl_at_critical_speed(case_name, point, extra):
