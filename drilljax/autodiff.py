@@ -24,8 +24,6 @@ from .estimate import GradientEstimate
 from .objectives import Objective
 from .simulate import result_message, simulate
 
-# --- plain AD with a tangent-growth guard ----------------------------------------------------------
-
 GUARD_CHANNELS = ("lateral", "bit_speed", "damper_speed", "impactor_rel")
 DEFAULT_GROWTH_THRESHOLD = 1e3
 

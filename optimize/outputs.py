@@ -1,5 +1,5 @@
 """What an optimisation run leaves behind: the convergence plot, the terminal report, the
-machine description and atomic file writes."""
+machine description and the files' atomic writes."""
 
 from __future__ import annotations
 
@@ -21,9 +21,10 @@ def machine() -> dict:
 
 
 def _write(path: Path, text: str):
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    """Write `text` to `path` atomically (`drilljax.results.write_atomic`)."""
+    from drilljax.results import write_atomic
+
+    write_atomic(path, lambda tmp: Path(tmp).write_text(text))
 
 
 def _metric(name: str, point: str) -> str:
