@@ -62,7 +62,8 @@ def impact_forces(rel_pos, rel_vel, collar_speed, impactor_speed, clearance, k, 
 
     `rel_pos`, `rel_vel`: (ni, 2) impactor relative to its collar station; speeds (ni,).
     Returns ``(force_on_collar (ni, 2), torque_on_collar (ni,), torque_on_impactor (ni,),
-    penetration delta_s (ni,))``; the force on each impactor is ``-force_on_collar``.
+    penetration delta_s (ni,), dissipated power (ni,))``; the force on each impactor is
+    ``-force_on_collar``.
     """
     d2 = _dot2(rel_pos, rel_pos)
     centred = d2 == 0.0
@@ -82,7 +83,8 @@ def impact_forces(rel_pos, rel_vel, collar_speed, impactor_speed, clearance, k, 
     tangential = friction * normal * smooth_sign(slip, speed_width)  # along t on the impactor
 
     force_on_collar = elastic[:, None] * n + damping[:, None] * rel_vel - tangential[:, None] * t
-    return force_on_collar, -r_housing * tangential, r_impactor * tangential, delta_s
+    p_diss = damping * _dot2(rel_vel, rel_vel) + tangential * slip  # c |v|^2 + mu N sign_s(slip) slip
+    return force_on_collar, -r_housing * tangential, r_impactor * tangential, delta_s, p_diss
 
 
 def coulomb_torque(omega, static_torque, sliding_ratio, speed_width, decay_speed):
@@ -115,7 +117,7 @@ def damper_coupling_torque(relative_speed, damping, friction_torque, speed_width
 _SCALARS = ("spin", "clearance", "k_contact", "alpha", "friction", "r_impactor", "r_housing",
             "damper_inertia", "damper_damping", "damper_friction_torque", "bit_static", "bit_ratio",
             "bit_lambda", "unbalance_me", "gap_width", "sliding_width", "angular_width", "coulomb_decay")
-_MODAL = ("lam_lat", "lam_tor", "c_lat", "c_tor", "gyro", "kc", "f0_per_spin", "lat_rows", "tor_rows")
+_MODAL = ("f0_per_spin", "stiffness_op", "rate_ops")
 
 
 @dataclass
@@ -126,16 +128,10 @@ class NumpyVectorField:
     n_lat: int
     n_tor: int
     n_imp: int
-    station_rows: np.ndarray
-    bit_row: int
-    unbalance_row: int
     bit_model: str
     damper_enabled: bool
 
     def __post_init__(self):
-        # JAX scatters the contact loads with .at[rows].add; with distinct rows (one impactor per
-        # collar station) plain fancy-index assignment is the same sum and much cheaper than np.add.at.
-        assert len(set(self.station_rows.tolist())) == len(self.station_rows), "station rows must be distinct"
         n, ni = 2 * self.n_lat + self.n_tor, self.n_imp
         edges = np.cumsum([0, n, n, 2 * ni, 2 * ni, ni, 1, 1]).tolist()
         self._slices = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
@@ -144,10 +140,11 @@ class NumpyVectorField:
     def from_vector_field(cls, vf) -> NumpyVectorField:
         p = {k: float(np.asarray(getattr(vf, k))) for k in _SCALARS}
         p.update({k: np.array(getattr(vf.model, k), dtype=np.float64) for k in _MODAL})
+        p["station_op"] = np.array(vf.station_op, dtype=np.float64)
+        p["point_op"] = np.array(vf.point_op, dtype=np.float64)
         p["imp_mass"] = np.array(vf.imp_mass, dtype=np.float64)
         p["imp_inertia"] = np.array(vf.imp_inertia, dtype=np.float64)
-        return cls(p, int(vf.n_lat), int(vf.n_tor), int(vf.n_imp), np.asarray(vf.station_rows, dtype=int),
-                   int(vf.bit_row), int(vf.unbalance_row), str(vf.bit_model), bool(vf.damper_enabled))
+        return cls(p, int(vf.n_lat), int(vf.n_tor), int(vf.n_imp), str(vf.bit_model), bool(vf.damper_enabled))
 
     @property
     def size(self) -> int:
@@ -161,27 +158,24 @@ class NumpyVectorField:
     def __call__(self, t, y):
         p, nl = self.p, self.n_lat
         q, qd, imp_pos, imp_vel, imp_spin, damper_speed, _ = self.unpack(np.asarray(y, dtype=np.float64))
-        qv, qw, qt = q[:nl], q[nl:2 * nl], q[2 * nl:]
-        dv, dw, dt_ = qd[:nl], qd[nl:2 * nl], qd[2 * nl:]
-        L, T = p["lat_rows"], p["tor_rows"]
-        spin, rows = p["spin"], self.station_rows
+        spin, ni = p["spin"], self.n_imp
 
-        # Motion of the force nodes: (nodes, 2) lateral position/velocity, (nodes,) twist and its rate.
-        pos = np.stack([L @ qv, L @ qw], axis=-1)
-        vel = np.stack([L @ dv, L @ dw], axis=-1)
-        twist, twist_rate = T @ qt, T @ dt_
-        st_pos, st_vel = pos[rows], vel[rows]
-        st_speed = spin + twist_rate[rows]
+        # Motion at the collar stations (v, w, twist rows) and at the bit and unbalance point.
+        qq = np.stack([q, qd], axis=-1)
+        st, pt = p["station_op"] @ qq, p["point_op"][:2] @ qq
+        st_pos = np.stack([st[:ni, 0], st[ni:2 * ni, 0]], axis=-1)
+        st_vel = np.stack([st[:ni, 1], st[ni:2 * ni, 1]], axis=-1)
+        st_speed = spin + st[2 * ni:, 1]
 
         # Impactor contact at each collar station.
         rel_pos = imp_pos - st_pos
-        f_col, t_col, t_imp, delta_s = impact_forces(
+        f_col, t_col, t_imp, _, p_contact = impact_forces(
             rel_pos, imp_vel - st_vel, st_speed, imp_spin, p["clearance"], p["k_contact"], p["alpha"],
             p["friction"], p["r_impactor"], p["r_housing"], p["gap_width"], p["sliding_width"])
         f_imp = -f_col
 
         # Bit, damper, unbalance (at the collar's own angle: rigid rotation plus twist).
-        bit_speed = spin + twist_rate[self.bit_row]
+        bit_speed = spin + pt[0, 1]
         tob = bit_torque(self.bit_model, bit_speed, p["bit_static"], p["bit_ratio"], p["bit_lambda"],
                          p["angular_width"], p["coulomb_decay"])
         rel_damper = damper_speed - bit_speed
@@ -190,33 +184,25 @@ class NumpyVectorField:
                                             p["angular_width"])
         else:
             damper = 0.0
-        angle = spin * t + twist[self.unbalance_row]
-        w = spin + twist_rate[self.unbalance_row]
+        angle = spin * t + pt[1, 0]
+        w = spin + pt[1, 1]
         unb_y, unb_z = p["unbalance_me"] * w**2 * np.cos(angle), p["unbalance_me"] * w**2 * np.sin(angle)
 
-        # Loads at the model's nodes.
-        F = np.zeros((L.shape[0], 2))
-        F[rows] += f_col
-        F[self.unbalance_row, 0] += unb_y
-        F[self.unbalance_row, 1] += unb_z
-        Tq = np.zeros(L.shape[0])
-        Tq[rows] += t_col
-        Tq[self.bit_row] += tob + damper
+        # Generalized forces of the station loads and of the bit/damper torque and unbalance.
+        station_loads = np.concatenate([f_col[:, 0], f_col[:, 1], t_col])
+        point_loads = np.array([tob + damper, 0.0, unb_y, unb_z])
 
-        c_lat, c_tor, g, kc, lam = p["c_lat"], p["c_tor"], p["gyro"], p["kc"], p["lam_lat"]
-        av = -lam * qv - c_lat @ dv - spin * (g @ dw) - kc @ qw + L.T @ F[:, 0]
-        aw = -lam * qw - c_lat @ dw + spin * (g @ dv) + kc @ qv + L.T @ F[:, 1]
-        at = -p["lam_tor"] * qt - c_tor @ dt_ + spin * p["f0_per_spin"] + T.T @ Tq
+        n = qd.shape[0]
+        rate = p["rate_ops"] @ qd  # [C qd; gyroscopic blocks qd]
+        damping = rate[:n]
+        acc = (p["stiffness_op"] @ q - damping + spin * rate[n:]
+               + station_loads @ p["station_op"] + point_loads @ p["point_op"])
+        acc[2 * nl:] += spin * p["f0_per_spin"]
 
-        # Dissipated power: mud, non-conservative contact part (Hertz part excluded), damper coupling.
-        r = np.sqrt(_dot2(rel_pos, rel_pos) + 1e-300)
-        el = (p["k_contact"] * delta_s**1.5 / r)[:, None] * rel_pos  # Hertz force on the collar
-        p_contact = (np.vdot(f_col - el, st_vel) + np.vdot(f_imp + el, imp_vel)
-                     + t_col @ st_speed + t_imp @ imp_spin)
-        p_mud = dv @ c_lat @ dv + dw @ c_lat @ dw + dt_ @ c_tor @ dt_
-        dissipation = p_mud - p_contact + damper * rel_damper
+        # Dissipated power: mud, contact damping and friction, damper coupling.
+        dissipation = qd @ damping + p_contact.sum() + damper * rel_damper
 
         acc_imp = f_imp / p["imp_mass"][:, None]
         spin_imp = t_imp / p["imp_inertia"]
         dmp = -damper / p["damper_inertia"] if self.damper_enabled else 0.0
-        return np.concatenate([qd, av, aw, at, imp_vel.ravel(), acc_imp.ravel(), spin_imp, [dmp, dissipation]])
+        return np.concatenate([qd, acc, imp_vel.ravel(), acc_imp.ravel(), spin_imp, [dmp, dissipation]])

@@ -187,30 +187,36 @@ def impact_forces(
       equal and opposite, torques ``T_D / R2 = -T_I / R1``;
     - `normal_force` ``N >= 0``, N (Hertz plus normal damping, the friction's normal load);
     - `penetration` ``delta_s``, m; `in_contact` ``sigmoid(delta / gap_width)``, 0..1;
-    - `slip_speed` ``v_tQ - v_tP``, m/s.
+    - `slip_speed` ``v_tQ - v_tP``, m/s;
+    - `dissipated_power` ``c |rel_vel|^2 + mu N sign_s(slip) slip >= 0``, W: the power the contact
+      takes out of the pair (the work of its forces and torques on both bodies, elastic part
+      excluded, with the sign reversed).
 
     At ``rel_pos = 0`` the direction ``n`` is undefined and set to 0 (double ``where``:
     finite gradients); the forces there vanish anyway as long as ``clearance >> gap_width``.
     """
     rel_pos, rel_vel = jnp.asarray(rel_pos, float), jnp.asarray(rel_vel, float)
-    d2 = jnp.sum(rel_pos * rel_pos, axis=-1)
+    # Component by component (y, z) rather than on (..., 2) arrays: the same arithmetic with no
+    # reductions over the last axis, so XLA fuses the whole law into a few kernels.
+    ry, rz, vy, vz = rel_pos[..., 0], rel_pos[..., 1], rel_vel[..., 0], rel_vel[..., 1]
+    d2 = ry * ry + rz * rz
     centred = d2 == 0.0
     d_safe = jnp.sqrt(jnp.where(centred, 1.0, d2))
     dist = jnp.where(centred, 0.0, d_safe)
-    n = jnp.where(centred[..., None], 0.0, rel_pos / d_safe[..., None])
-    t = jnp.stack([-n[..., 1], n[..., 0]], axis=-1)
+    ny, nz = jnp.where(centred, 0.0, ry / d_safe), jnp.where(centred, 0.0, rz / d_safe)  # n; t = (-nz, ny)
 
     delta = dist - clearance
     delta_s = smooth_ramp(delta, gap_width)
     elastic = k * delta_s**1.5  # pow (not x*sqrt(x)) keeps the gradient 0, not NaN, if delta_s underflows
     damping = 1.5 * alpha * elastic  # c, N s/m
-    v_n = jnp.sum(rel_vel * n, axis=-1)
+    v_n = vy * ny + vz * nz
     normal = elastic * smooth_ramp(1.0 + 1.5 * alpha * v_n, normal_width)
 
-    slip = collar_speed * r_housing - impactor_speed * r_impactor - jnp.sum(rel_vel * t, axis=-1)
+    slip = collar_speed * r_housing - impactor_speed * r_impactor - (vz * ny - vy * nz)
     tangential = friction * normal * smooth_sign(slip, speed_width)  # signed, along t on the impactor
 
-    force_on_collar = elastic[..., None] * n + damping[..., None] * rel_vel - tangential[..., None] * t
+    force_on_collar = jnp.stack([elastic * ny + damping * vy + tangential * nz,
+                                 elastic * nz + damping * vz - tangential * ny], axis=-1)
     return {
         "force_on_collar": force_on_collar,
         "torque_on_collar": -r_housing * tangential,
@@ -220,4 +226,5 @@ def impact_forces(
         "penetration": delta_s,
         "in_contact": jax.nn.sigmoid(delta / gap_width),
         "slip_speed": slip,
+        "dissipated_power": damping * (vy * vy + vz * vz) + tangential * slip,
     }

@@ -79,6 +79,12 @@ class VectorField(eqx.Module):
     sliding_width: Float[Array, ""]
     angular_width: Float[Array, ""]
     coulomb_decay: Float[Array, ""]
+    # Rows of `model.node_op` that the force laws need, gathered once: lateral v, lateral w and
+    # twist at every collar station (3 ni, n); twist at the bit, twist at the unbalance point,
+    # v and w at the unbalance point (4, n). Motion there is `op @ q`, and a load vector `f` there
+    # acts on the modal coordinates as `f @ op`.
+    station_op: Float[Array, "3ni n"]
+    point_op: Float[Array, "4 n"]
     n_lat: int = eqx.field(static=True)
     n_tor: int = eqx.field(static=True)
     station_rows: np.ndarray = eqx.field(static=True, converter=lambda a: tuple(np.asarray(a).tolist()))
@@ -98,24 +104,26 @@ class VectorField(eqx.Module):
 
     def string_motion(self, y: State):
         """Lateral displacement/velocity (rows, 2) and twist/twist rate (rows,) at the model's nodes."""
-        nl = self.n_lat
-        L, T = self.model.lat_rows, self.model.tor_rows
-        pos = jnp.stack([L @ y.q[:nl], L @ y.q[nl:2 * nl]], axis=-1)
-        vel = jnp.stack([L @ y.qd[:nl], L @ y.qd[nl:2 * nl]], axis=-1)
-        return pos, vel, T @ y.q[2 * nl:], T @ y.qd[2 * nl:]
+        r = self.model.lat_rows.shape[0]
+        s = self.model.node_op @ jnp.stack([y.q, y.qd], axis=-1)  # (3 rows, 2): [v; w; twist] x [q, qd]
+        pos = jnp.stack([s[:r, 0], s[r:2 * r, 0]], axis=-1)
+        vel = jnp.stack([s[:r, 1], s[r:2 * r, 1]], axis=-1)
+        return pos, vel, s[2 * r:, 0], s[2 * r:, 1]
 
     def forces(self, t, y: State) -> Forces:
-        pos, vel, twist, twist_rate = self.string_motion(y)
-        rows = self.rows
-        st_pos, st_vel = pos[rows], vel[rows]
-        st_speed = self.spin + twist_rate[rows]
+        pos, vel, _, twist_rate = self.string_motion(y)  # every node (outputs); unused by `__call__`
+        ni, qq = self.n_imp, jnp.stack([y.q, y.qd], axis=-1)
+        st, pt = self.station_op @ qq, self.point_op[:2] @ qq  # (3 ni, 2), (2, 2): [motion, rate]
+        st_pos = jnp.stack([st[:ni, 0], st[ni:2 * ni, 0]], axis=-1)
+        st_vel = jnp.stack([st[:ni, 1], st[ni:2 * ni, 1]], axis=-1)
+        st_speed = self.spin + st[2 * ni:, 1]
         rel_pos = y.imp_pos - st_pos
         c = impact_forces(
             rel_pos, y.imp_vel - st_vel, st_speed, y.imp_spin, self.clearance, self.k_contact,
             self.alpha, self.friction, self.r_impactor, self.r_housing,
             gap_width=self.gap_width, speed_width=self.sliding_width,
         )
-        bit_speed = self.spin + twist_rate[self.bit_row]
+        bit_speed = self.spin + pt[0, 1]
         tob = bit_torque(self.bit_model, bit_speed, self.bit_static, self.bit_ratio, self.bit_lambda,
                          speed_width=self.angular_width, decay_speed=self.coulomb_decay)
         if self.damper_enabled:
@@ -123,54 +131,41 @@ class VectorField(eqx.Module):
                                             self.damper_friction_torque, speed_width=self.angular_width)
         else:
             damper = jnp.zeros(())
-        angle = self.spin * t + twist[self.unbalance_row]
-        w = self.spin + twist_rate[self.unbalance_row]
+        angle = self.spin * t + pt[1, 0]
+        w = self.spin + pt[1, 1]
         unb = self.unbalance_me * w**2 * jnp.stack([jnp.cos(angle), jnp.sin(angle)])
         return Forces(pos, vel, twist_rate, st_pos, st_vel, st_speed, rel_pos, c, bit_speed, tob, damper, unb)
 
     def __call__(self, t, y: State, args=None) -> State:
-        m, nl = self.model, self.n_lat
+        m, n = self.model, self.model.stiffness_op.shape[0]
         f = self.forces(t, y)
-        rows = self.rows
-        n_rows = m.lat_rows.shape[0]
-        # Lateral and torsional loads at the model's nodes.
-        F = jnp.zeros((n_rows, 2)).at[rows].add(f.contact["force_on_collar"])
-        F = F.at[self.unbalance_row].add(f.unbalance)
-        T = jnp.zeros(n_rows).at[rows].add(f.contact["torque_on_collar"])
-        T = T.at[self.bit_row].add(f.bit_torque + f.damper_torque)
-        qv, qw, qt = y.q[:nl], y.q[nl:2 * nl], y.q[2 * nl:]
-        dv, dw, dt_ = y.qd[:nl], y.qd[nl:2 * nl], y.qd[2 * nl:]
-        av = -m.lam_lat * qv - m.c_lat @ dv - self.spin * (m.gyro @ dw) - m.kc @ qw + m.lat_rows.T @ F[:, 0]
-        aw = -m.lam_lat * qw - m.c_lat @ dw + self.spin * (m.gyro @ dv) + m.kc @ qv + m.lat_rows.T @ F[:, 1]
-        at = -m.lam_tor * qt - m.c_tor @ dt_ + self.spin * m.f0_per_spin + m.tor_rows.T @ T
-        # Power dissipated: relative mud damping, the non-conservative part of the
-        # contact forces (elastic part excluded), damper coupling.
-        el = self.elastic_force(f)
-        p_contact = (jnp.sum((f.contact["force_on_collar"] - el) * f.station_vel)
-                     + jnp.sum((f.contact["force_on_impactor"] + el) * y.imp_vel)
-                     + jnp.sum(f.contact["torque_on_collar"] * f.station_speed)
-                     + jnp.sum(f.contact["torque_on_impactor"] * y.imp_spin))
-        p_mud = dv @ m.c_lat @ dv + dw @ m.c_lat @ dw + dt_ @ m.c_tor @ dt_
+        fc = f.contact["force_on_collar"]
+        station_loads = jnp.concatenate([fc[:, 0], fc[:, 1], f.contact["torque_on_collar"]])
+        point_loads = jnp.stack([f.bit_torque + f.damper_torque, jnp.zeros(()), f.unbalance[0], f.unbalance[1]])
+        rate = m.rate_ops @ y.qd  # [C qd; g-blocks qd]
+        damping = rate[:n]
+        acc = (m.stiffness_op @ y.q - damping + self.spin * rate[n:]
+               + station_loads @ self.station_op + point_loads @ self.point_op)
+        acc = acc.at[2 * self.n_lat:].add(self.spin * m.f0_per_spin)
+        # Power dissipated: relative mud damping, contact damping and friction (the
+        # contact forces' work on collar and impactor, elastic part excluded), damper coupling.
+        p_mud = y.qd @ damping
         p_damper = f.damper_torque * (y.damper_speed - f.bit_speed)
-        dissipation = p_mud - p_contact + p_damper
+        dissipation = p_mud + jnp.sum(f.contact["dissipated_power"]) + p_damper
         acc_imp = f.contact["force_on_impactor"] / self.imp_mass[:, None]
         spin_imp = f.contact["torque_on_impactor"] / self.imp_inertia
         dmp = -f.damper_torque / self.damper_inertia if self.damper_enabled else jnp.zeros(())
         return State(
-            q=y.qd, qd=jnp.concatenate([av, aw, at]), imp_pos=y.imp_vel, imp_vel=acc_imp,
+            q=y.qd, qd=acc, imp_pos=y.imp_vel, imp_vel=acc_imp,
             imp_spin=spin_imp, damper_speed=dmp, dissipated=dissipation,
         )
 
-    def elastic_force(self, f: Forces):
-        """The conservative Hertz part k delta^1.5 n of the contact force on the collar."""
-        r = jnp.sqrt(jnp.sum(f.rel_pos**2, -1, keepdims=True) + 1e-300)
-        return self.k_contact * f.contact["penetration"][:, None] ** 1.5 * f.rel_pos / r
-
-    def energy(self, y: State):
+    def energy(self, y: State, f: Forces | None = None):
         """Mechanical energy (J) relative to the rigidly rotating string: modal kinetic and
-        strain energy, impactor and damper kinetic energy, Hertz contact potential."""
+        strain energy, impactor and damper kinetic energy, Hertz contact potential.
+        Pass `f` (`forces` at `y`, any time) to reuse it."""
         lam = jnp.concatenate([self.model.lam_lat, self.model.lam_lat, self.model.lam_tor])
-        f = self.forces(0.0, y)
+        f = self.forces(0.0, y) if f is None else f
         delta = f.contact["penetration"]
         return (0.5 * jnp.sum(y.qd**2) + 0.5 * jnp.sum(lam * y.q**2)
                 + 0.5 * jnp.sum(self.imp_mass * jnp.sum(y.imp_vel**2, -1))
@@ -190,6 +185,10 @@ def build_vector_field(case: Case) -> VectorField:
     r2 = imp.radius + imp.clearance
     k = contact_stiffness(imp.radius, r2, imp.youngs_modulus, imp.poisson_ratio,
                           collar.youngs_modulus, collar.poisson_ratio)
+    rows = model.rows(stations.tolist()[:n_imp]) if n_imp else np.zeros(0, int)
+    bit_row = int(model.rows([case.node("B")])[0])
+    unb_row = int(model.rows([case.node(case.unbalance.point)])[0])
+    r = model.lat_rows.shape[0]
     return VectorField(
         model=model,
         spin=case.spin,
@@ -212,11 +211,13 @@ def build_vector_field(case: Case) -> VectorField:
         sliding_width=sm.sliding_speed,
         angular_width=sm.angular_speed,
         coulomb_decay=sm.coulomb_decay,
+        station_op=model.node_op[np.concatenate([rows, r + rows, 2 * r + rows])],
+        point_op=model.node_op[np.array([2 * r + bit_row, 2 * r + unb_row, unb_row, r + unb_row])],
         n_lat=int(model.lam_lat.shape[0]),
         n_tor=int(model.lam_tor.shape[0]),
-        station_rows=model.rows(stations.tolist()[:n_imp]) if n_imp else np.zeros(0, int),
-        bit_row=int(model.rows([case.node("B")])[0]),
-        unbalance_row=int(model.rows([case.node(case.unbalance.point)])[0]),
+        station_rows=rows,
+        bit_row=bit_row,
+        unbalance_row=unb_row,
         bit_model=case.bit.model,
         damper_enabled=case.torsional_damper.enabled,
     )

@@ -32,14 +32,16 @@ import numpy as np
 
 from .case import Case
 from .dynamics import State, VectorField, build_vector_field
-from .simulate import SOLVERS, simulate
+from .simulate import SOLVERS, flat_term, simulate
 from .steady import pack, rotate, unpack
 
 
 def _solve(vf: VectorField, y0: State, T, ts=None, *, rtol: float, atol: float, max_steps: int):
-    saveat = diffrax.SaveAt(ts=ts) if ts is not None else diffrax.SaveAt(t1=True)
+    term, y_flat, unravel = flat_term(vf, y0)
+    fn = lambda t, y, args: unravel(y)  # noqa: E731
+    saveat = diffrax.SaveAt(ts=ts, fn=fn) if ts is not None else diffrax.SaveAt(t1=True, fn=fn)
     return diffrax.diffeqsolve(
-        diffrax.ODETerm(vf), SOLVERS["tsit5"](), 0.0, T, dt0=None, y0=y0, saveat=saveat,
+        term, SOLVERS["tsit5"](), 0.0, T, dt0=None, y0=y_flat, saveat=saveat,
         stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol), max_steps=max_steps,
         adjoint=diffrax.ForwardMode(), throw=False,
     )

@@ -25,6 +25,7 @@ from __future__ import annotations
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
+from jax.scipy.linalg import block_diag
 from jaxtyping import Array, Float
 
 from .assembly import NODE_DOFS, PHI, V, assemble, collar_stations
@@ -50,6 +51,11 @@ class ReducedModel(eqx.Module):
     rigid_tor: Float[Array, " nt"]  # modal coordinates of a unit rigid rotation of the free nodes
     lat_rows: Float[Array, "nodes nl"]  # lateral shape at each node of `nodes`
     tor_rows: Float[Array, "nodes nt"]  # twist shape at each node of `nodes`
+    # The same matrices stacked for the full modal vector q = [q_v, q_w, q_t] (n = 2 nl + nt), so
+    # that the vector field does a few larger products instead of many small ones:
+    stiffness_op: Float[Array, "n n"]  # -Lambda plus the cross-coupled blocks -k_c (v row), +k_c (w row)
+    rate_ops: Float[Array, "2n n"]  # [mud damping C (block diagonal); gyroscopic per rad/s (-g, +g blocks)]
+    node_op: Float[Array, "3nodes n"]  # block-diag(lat_rows, lat_rows, tor_rows): [v; w; twist] at the nodes
     nodes: tuple[int, ...] = eqx.field(static=True)  # node index of each row
 
     def rows(self, node_list) -> np.ndarray:
@@ -87,16 +93,33 @@ def reduce(case: Case, n_lateral: int, n_torsional: int, extra_nodes=()) -> Redu
     drag = -(C @ jnp.asarray(ones))[b.torsion]
     nodes = sorted({*collar_stations(case).tolist(), case.node("B"), case.node(case.unbalance.point),
                     *[i for _, i in case.points], *extra_nodes})
+    c_lat, c_tor = X.T @ _sub(C, b.v) @ X, Y.T @ _sub(C, b.torsion) @ Y
+    gyro, kc = X.T @ _sub(G, b.v, b.w) @ X, X.T @ _sub(Kc, b.v, b.w) @ X
+    lat_rows = _take_rows(X, _rows_for(b.v, V, nodes))
+    tor_rows = _take_rows(Y, _rows_for(b.torsion, PHI, nodes))
     return ReducedModel(
         lam_lat=lam_l,
         lam_tor=lam_t,
-        c_lat=X.T @ _sub(C, b.v) @ X,
-        c_tor=Y.T @ _sub(C, b.torsion) @ Y,
-        gyro=X.T @ _sub(G, b.v, b.w) @ X,
-        kc=X.T @ _sub(Kc, b.v, b.w) @ X,
+        c_lat=c_lat,
+        c_tor=c_tor,
+        gyro=gyro,
+        kc=kc,
         f0_per_spin=Y.T @ drag,
         rigid_tor=Y.T @ _sub(M, b.torsion) @ jnp.ones(len(b.torsion)),
-        lat_rows=_take_rows(X, _rows_for(b.v, V, nodes)),
-        tor_rows=_take_rows(Y, _rows_for(b.torsion, PHI, nodes)),
+        lat_rows=lat_rows,
+        tor_rows=tor_rows,
+        **stacked_operators(lam_l, lam_t, c_lat, c_tor, gyro, kc, lat_rows, tor_rows),
         nodes=tuple(nodes),
     )
+
+
+def stacked_operators(lam_l, lam_t, c_lat, c_tor, gyro, kc, lat_rows, tor_rows) -> dict:
+    """`ReducedModel.stiffness_op`, `rate_ops` and `node_op` from the per-plane matrices."""
+    nl, nt = lam_l.shape[0], lam_t.shape[0]
+    z, zt = jnp.zeros((nl, nl)), jnp.zeros((nl, nt))
+    stiffness = jnp.block([[-jnp.diag(lam_l), -kc, zt], [kc, -jnp.diag(lam_l), zt],
+                           [zt.T, zt.T, -jnp.diag(lam_t)]])
+    damping = block_diag(c_lat, c_lat, c_tor)
+    gyroscopic = jnp.block([[z, -gyro, zt], [gyro, z, zt], [zt.T, zt.T, jnp.zeros((nt, nt))]])
+    return dict(stiffness_op=stiffness, rate_ops=jnp.concatenate([damping, gyroscopic]),
+                node_op=block_diag(lat_rows, lat_rows, tor_rows))

@@ -13,6 +13,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.flatten_util import ravel_pytree
 from jaxtyping import Array, Float
 
 from .case import Case
@@ -58,8 +59,20 @@ def observe(vf: VectorField, t, y: State) -> dict:
         impactor_rel_velocity=rel_vel, collar_speed=vf.spin + f.twist_rate[vf.unbalance_row],
         damper_speed=y.damper_speed, impactor_rel=f.rel_pos,
         contact=(delta > 0).astype(float), contact_force=f.contact["normal_force"],
-        dissipated=y.dissipated, energy=vf.energy(y),
+        dissipated=y.dissipated, energy=vf.energy(y, f),
     )
+
+
+def flat_term(vf: VectorField, y0: State):
+    """``(term, y0_flat, unravel)``: `vf` as a diffrax term on one flat state vector.
+
+    The solver then updates one array per stage instead of every leaf of `State`, which
+    cuts diffrax's own cost per step by more than half (`benchmarks/bench_simulate.py`,
+    part (e)); the step sequence is the same, since the error norm is an RMS over all
+    entries either way. Save functions get the flat vector: apply `unravel` first.
+    """
+    y_flat, unravel = ravel_pytree(y0)
+    return diffrax.ODETerm(lambda t, y, args: ravel_pytree(vf(t, unravel(y)))[0]), y_flat, unravel
 
 
 def solve(vf: VectorField, y0: State, t0: float, t1: float, ts, *, rtol: float, atol: float,
@@ -70,10 +83,11 @@ def solve(vf: VectorField, y0: State, t0: float, t1: float, ts, *, rtol: float, 
         kwargs["progress_meter"] = diffrax.TqdmProgressMeter(refresh_steps=200)
     if adjoint is not None:
         kwargs["adjoint"] = adjoint
+    term, y_flat, unravel = flat_term(vf, y0)
     return diffrax.diffeqsolve(
-        diffrax.ODETerm(vf), SOLVERS[solver](), t0, t1, dt0=None, y0=y0,
-        saveat=diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts, fn=lambda t, y, args: observe(vf, t, y)),
-                                    diffrax.SubSaveAt(t1=True)]),
+        term, SOLVERS[solver](), t0, t1, dt0=None, y0=y_flat,
+        saveat=diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts, fn=lambda t, y, args: observe(vf, t, unravel(y))),
+                                    diffrax.SubSaveAt(t1=True, fn=lambda t, y, args: unravel(y))]),
         stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
         max_steps=max_steps, throw=False, **kwargs,
     )

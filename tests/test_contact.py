@@ -233,6 +233,9 @@ def test_friction_and_damping_dissipate_elastic_conserves():
     expected = -(c * np.sum(rel_vel**2, -1)
                  + 0.4 * f["normal_force"] * f["slip_speed"] * np.tanh(f["slip_speed"] / WIDTHS["speed_width"]))
     np.testing.assert_allclose(p_diss, expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+    # The law reports that power itself (the simulator integrates it as the dissipated energy).
+    np.testing.assert_allclose(f["dissipated_power"], -p_diss, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+    assert np.all(f["dissipated_power"] >= 0.0)
 
     # Elastic force = -grad of a potential: its Jacobian is symmetric (curl-free), including near onset.
     def elastic(p):

@@ -213,6 +213,51 @@ def test_linear_orbit_matches_frequency_domain_response():
         assert float(amplitude(case, res, p)) == pytest.approx(expected, rel=0.01)  # modal truncation < 1 %
 
 
+def test_stacked_operators_are_the_per_plane_equations():
+    """The vector field's stacked modal operators give the accelerations of the per-plane
+    equations (`drilljax.reduced`, module docstring) term by term, with cross-coupling,
+    gyroscopic and torsional blocks all non-zero."""
+    case = drilljax.load_case("da", ["cross_coupling.kxy=7000.0"])
+    vf = build_vector_field(case)
+    m = vf.model
+    nl = m.lam_lat.shape[0]
+    rng = np.random.default_rng(3)
+    q, qd = rng.normal(size=(2, 2 * nl + m.lam_tor.shape[0]))
+    F = rng.normal(size=(m.lat_rows.shape[0], 3))
+    spin = 9.5
+    n = q.shape[0]
+    rate = np.asarray(m.rate_ops) @ qd
+    stacked = np.asarray(m.stiffness_op) @ q - rate[:n] + spin * rate[n:] + F.T.ravel() @ np.asarray(m.node_op)
+    lam, c, g, kc, L, T = (np.asarray(a) for a in (m.lam_lat, m.c_lat, m.gyro, m.kc, m.lat_rows, m.tor_rows))
+    qv, qw, qt, dv, dw, dt = q[:nl], q[nl:2 * nl], q[2 * nl:], qd[:nl], qd[nl:2 * nl], qd[2 * nl:]
+    per_plane = np.concatenate([
+        -lam * qv - c @ dv - spin * g @ dw - kc @ qw + L.T @ F[:, 0],
+        -lam * qw - c @ dw + spin * g @ dv + kc @ qv + L.T @ F[:, 1],
+        -np.asarray(m.lam_tor) * qt - np.asarray(m.c_tor) @ dt + T.T @ F[:, 2],
+    ])
+    assert np.max(np.abs(kc)) > 0 and np.max(np.abs(g)) > 0
+    np.testing.assert_allclose(stacked, per_plane, rtol=1e-12, atol=1e-12 * np.max(np.abs(per_plane)))
+    s = np.asarray(m.node_op) @ np.stack([q, qd], -1)
+    r = L.shape[0]
+    np.testing.assert_allclose(s[:r, 0], L @ qv, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(s[r:2 * r, 1], L @ dw, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(s[2 * r:, 1], T @ dt, rtol=1e-12, atol=1e-15)
+    # The rows the force laws use: v, w, twist at each collar station; twist at the bit and at
+    # the unbalance point, v and w at the unbalance point (by node, not by position in a list).
+    st = [m.nodes.index(n) for n in drilljax.assembly.collar_stations(case).tolist()[:vf.n_imp]]
+    b, u = m.nodes.index(case.node("B")), m.nodes.index(case.node(case.unbalance.point))
+    z = np.zeros((len(st), 2 * nl))
+    expected_station = np.concatenate([np.hstack([L[st], z[:, :nl], z[:, :T.shape[1]]]),
+                                       np.hstack([z[:, :nl], L[st], z[:, :T.shape[1]]]),
+                                       np.hstack([z, T[st]])])
+    np.testing.assert_array_equal(np.asarray(vf.station_op), expected_station)
+    zl, zt = np.zeros(nl), np.zeros(T.shape[1])
+    expected_point = np.stack([np.concatenate([zl, zl, T[b]]), np.concatenate([zl, zl, T[u]]),
+                               np.concatenate([L[u], zl, zt]), np.concatenate([zl, L[u], zt])])
+    np.testing.assert_array_equal(np.asarray(vf.point_op), expected_point)
+    assert len(st) == 9 and b != u
+
+
 def test_failed_solve_is_reported_and_writes_nothing(tmp_path, capsys):
     from drilljax.cli import main
 
