@@ -6,7 +6,9 @@ Prints, one figure a line, with units:
 (b) wall time, steps and simulated seconds per wall second of the compiled run;
 (c) the same with SciPy's ``solve_ivp(method="RK45")`` on the NumPy port of the right-hand
     side (`numpy_model.py`), same initial state, span and tolerances, and the speed ratio
-    (run in full when it fits ``--scipy-budget``, else extrapolated, saying from what);
+    (run in full when it fits ``--scipy-budget``, else extrapolated, saying from what); then the
+    JAX run again, and the ratio against the best, median and worst of all JAX runs, since a
+    shared machine drifts over the minutes the SciPy run takes;
 (d) steps per simulated second of ~1 s runs with one thing changed at a time (impactors
     off, damper off, bit torque off, smoothing widths doubled, modes, solver, tolerance), and
     a stability analysis along the trajectory: the step the explicit scheme may take, from
@@ -97,7 +99,24 @@ def bench_jax(case, duration, repeats=3):
     win = np.asarray(r.ts) >= T - min(case.simulation.window, T / 2)
     line("bit speed over the final window (min / mean / max)",
          f"{bit[win].min():.2f} / {bit[win].mean():.2f} / {bit[win].max():.2f} rad/s (spin {float(case.spin):.2f})")
-    return dict(T=T, wall=best.wall, cpu=best.cpu, steps=steps, ok=ok)
+    return dict(T=T, wall=best.wall, cpu=best.cpu, steps=steps, ok=ok, walls=[tm.wall for tm in runs],
+                rerun=lambda: _timed(f, case))
+
+
+def _timed(f, case):
+    with Timer() as tm:
+        jax.block_until_ready(f(case))
+    return tm.wall
+
+
+def ratio_over_time(jax_fig, scipy_fig, repeats=3):
+    """The JAX run again after the SciPy run, and the ratio against every JAX run: on a shared
+    machine the speed drifts over the minutes the SciPy run takes."""
+    after = [jax_fig["rerun"]() for _ in range(repeats)]
+    walls = sorted(jax_fig["walls"] + after)
+    line("(b) JAX wall again after (c)", ", ".join(f"{w:.3f}" for w in after) + " s")
+    line(f"speed ratio, SciPy wall / JAX wall: best, median, worst of {len(walls)} JAX runs",
+         " / ".join(f"{scipy_fig['wall'] / w:.2f}x" for w in (walls[0], walls[len(walls) // 2], walls[-1])))
 
 
 # --- (c) ----------------------------------------------------------------------------------------
@@ -433,8 +452,9 @@ def main(argv=None):
     if "stability" not in skip:
         t_steps = stability_analysis(case, T, 200 if args.quick else 500)
     if "scipy" not in skip:
-        bench_scipy(case, T, jax_fig, t_steps, min(args.scipy_short, T), args.scipy_budget)
+        scipy_fig = bench_scipy(case, T, jax_fig, t_steps, min(args.scipy_short, T), args.scipy_budget)
         line("after (c)", load())
+        ratio_over_time(jax_fig, scipy_fig)
     if "variations" not in skip:
         if args.quick:
             bench_variations(0.5, [v for v in VARIATIONS if "rtol" not in v[0] and "gap" not in v[0]])
