@@ -99,14 +99,15 @@ def test_dataset_layout(reference, case):
 
 # Runs of impacting, stick-slipping motion are sensitive to rounding: a batched kernel sums in
 # another order than a single one, and the adaptive step sequences part after a few impacts.
-# Perturbing the damper inertia by 1e-13 (relative) in a single run moves the metrics of these
-# 0.3 s runs as much as batching does: steps by up to ~3 %, smooth metrics (amplitudes, RMS,
-# stick-slip, mean and max bit speed) by ~1e-6, the sampled peak of an impulsive contact
-# force by up to ~1 % and the near-zero minimum bit speed (~3e-3 rad/s) by ~1e-5 rad/s. So
-# runs are compared at these bounds (with margin); results of one compiled batch function on
-# the same inputs are compared exactly (resume).
-TOL = {"bit_speed_min": (1e-5, 1e-4), "contact_force_peak": (3e-2, 0.0)}  # (rtol, atol); others (1e-5, 1e-12)
-STEPS_RTOL = 0.06
+# Perturbing the damper inertia by k x 1e-13 (relative, k = -10..10) in single runs of these
+# 0.3 s designs moves: steps by up to 43 of 740 (5.8 %), smooth metrics (amplitudes, RMS,
+# stick-slip, mean and max bit speed) by ~1e-6 relative, the sampled peak of an impulsive
+# contact force by up to 145 N of 8.2 kN (1.8 %), and the near-zero minimum bit speed
+# (~3e-3 rad/s, a creep speed of the order of the smoothing width) by up to 4.6e-4 rad/s.
+# Batching moves them as much. So runs are compared at these bounds with about 2x margin;
+# results of one compiled batch function on the same inputs are compared exactly (resume).
+TOL = {"bit_speed_min": (1e-5, 1e-3), "contact_force_peak": (4e-2, 0.0)}  # (rtol, atol); others (1e-5, 1e-12)
+STEPS_RTOL = 0.12
 
 
 def assert_close(name, a, b, scale=None):
