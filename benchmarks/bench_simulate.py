@@ -37,7 +37,7 @@ from jax.flatten_util import ravel_pytree
 
 import drilljax
 from drilljax.dynamics import build_vector_field, initial_state
-from drilljax.simulate import SOLVERS, simulate, solve, time_grid
+from drilljax.simulate import SOLVERS, flat_term, simulate, solve, time_grid
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from numpy_model import NumpyVectorField  # noqa: E402
@@ -66,8 +66,9 @@ def line(label: str, value: str):
 
 
 def flat_rhs(vf, start):
-    y0, unravel = ravel_pytree(initial_state(vf, start))
-    return (lambda t, y: ravel_pytree(vf(t, unravel(y)))[0]), y0, unravel
+    """The right-hand side `simulate` integrates (`flat_term`), as ``f(t, y)`` on the flat state."""
+    term, y0, unravel = flat_term(vf, initial_state(vf, start))
+    return (lambda t, y: term.vector_field(t, y, None)), y0, unravel
 
 
 # --- (a), (b) ---------------------------------------------------------------------------------

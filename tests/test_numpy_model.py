@@ -13,6 +13,7 @@ from jax.flatten_util import ravel_pytree
 
 import drilljax
 from drilljax.dynamics import build_vector_field, initial_state
+from drilljax.simulate import flat_term
 
 _PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "numpy_model.py"
 _spec = importlib.util.spec_from_file_location("numpy_model", _PATH)
@@ -53,8 +54,8 @@ def random_state(vf, rng, *, bit_speed=None, penetrations=PENETRATIONS):
                 ids=["coulomb", "stribeck", "no-damper"])
 def fields(request):
     vf = build_vector_field(drilljax.load_case("da", list(request.param)))
-    _, unravel = ravel_pytree(initial_state(vf, "rest"))
-    jax_rhs = jax.jit(lambda t, y: ravel_pytree(vf(t, unravel(y)))[0])
+    term, _, _ = flat_term(vf, initial_state(vf, "rest"))  # the right-hand side `simulate` integrates
+    jax_rhs = jax.jit(lambda t, y: term.vector_field(t, y, None))
     return vf, jax_rhs, numpy_model.NumpyVectorField.from_vector_field(vf)
 
 
