@@ -3,7 +3,9 @@
 Whirl amplitude is the largest radial displacement of a point over the final
 window; stick-slip is flagged when the bit speed in that window falls below
 ``stick_threshold`` times the top-drive speed or rises above
-``overspeed_threshold`` times it; impacts are contact onsets over the whole run.
+``overspeed_threshold`` times it; impacts are contact onsets over the whole run;
+the contact fraction is the share of the final window an impactor spends touching
+its wall, averaged over the impactors.
 """
 
 from __future__ import annotations
@@ -56,6 +58,16 @@ def bit_speed_stats(case: Case, result: Result):
             jnp.sum(jnp.where(m, w, 0.0)) / jnp.sum(m))
 
 
+def contact_fraction(case: Case, result: Result):
+    """Share of the final window's samples in which an impactor touches its wall, averaged
+    over the impactors (0 with none): 1 for impactors riding the wall, small for bouncing."""
+    c = result.outputs["contact"]
+    if c.shape[-1] == 0:
+        return jnp.zeros(())
+    m = window_mask(case, result)
+    return jnp.sum(jnp.where(m[:, None], c, 0.0)) / (jnp.sum(m) * c.shape[-1])
+
+
 def impacts(result: Result):
     """Number of contact onsets (0 -> 1 transitions of the sampled contact state), all impactors."""
     c = result.outputs["contact"]
@@ -65,7 +77,8 @@ def impacts(result: Result):
 
 
 def summary(case: Case, result: Result) -> dict:
-    """JSON-ready summary (host values): amplitudes (mm), bit speed (rpm), stick-slip, impacts."""
+    """JSON-ready summary (host values): amplitudes (mm), bit speed (rpm), stick-slip, impacts,
+    contact fraction."""
     lo, hi, mean = (float(x) / RPM for x in bit_speed_stats(case, result))
     top = float(case.operation.rpm)
     sim = case.simulation
@@ -76,6 +89,7 @@ def summary(case: Case, result: Result) -> dict:
         bit_rpm=dict(min=lo, max=hi, mean=mean),
         stick_slip=bool(lo < sim.stick_threshold * top or hi > sim.overspeed_threshold * top),
         impacts=int(impacts(result)),
+        contact_fraction=float(contact_fraction(case, result)),
         peak_contact_force_n=float(jnp.max(result.outputs["contact_force"], initial=0.0)),
         steps=int(result.steps),
         ok=bool(result.ok),

@@ -1,13 +1,17 @@
 """The paper's simulations (Hu, Palazzolo & Karkoub 2016, Figs 7-23) and the numbers it states.
 
-Each `Run` is a built-in case plus overrides; each `Claim` is a number or a
-trend the paper states, with a function that measures the same quantity from
-drilljax's results (`summaries`: run key -> `metrics.summary` dict).
+Each `Run` is a built-in case plus overrides; each `Ensemble` is a case run at
+every value of one design axis from the same set of random impactor starts
+(`drilljax.ensemble`); each `Claim` is a number or a trend the paper states, with
+a function that measures the same quantity from drilljax's results (`summaries`:
+run key -> `metrics.summary` dict; ensemble key -> `ensemble_summary` dict).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+
+import numpy as np
 
 EVEN = "impactors.masses=[31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8]"
 HALF = "impactors.masses=[15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9]"
@@ -23,14 +27,37 @@ class Run:
     overrides: tuple[str, ...]
     label: str
     duration: float = 10.0
+    random_start: bool = False  # start from the first random start of the ensembles (`ENSEMBLE_SEED`)
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    """`case` with `overrides` at each of `values` of the case key `axis`, every value run
+    from the same `members` random impactor starts (``quick_members`` with ``--quick``)."""
+
+    key: str
+    case: str
+    overrides: tuple[str, ...]
+    axis: str
+    values: tuple[float, ...]
+    label: str
+    members: int = 12
+    quick_members: int = 4
+    duration: float = 10.0
+
+
+ENSEMBLE_SEED = 0
 
 
 RUNS = [
     Run("rob-none", "rob", ("impactors.enabled=false",), "ROB 119 rpm, no impactors"),
     Run("rob-286", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm"),
     Run("rob-143", "rob", (HALF, "operation.rpm=117.0"), "ROB 117 rpm, 143 kg, d = 10 mm"),
-    Run("rob-d20", "rob", (EVEN, "impactors.clearance=0.02"), "ROB 119 rpm, 286 kg, d = 20 mm"),
-    Run("rob-d30", "rob", (EVEN, "impactors.clearance=0.03"), "ROB 119 rpm, 286 kg, d = 30 mm"),
+    Run("rob-d10r", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm, random start", random_start=True),
+    Run("rob-d20r", "rob", (EVEN, "impactors.clearance=0.02"), "ROB 119 rpm, 286 kg, d = 20 mm, random start",
+        random_start=True),
+    Run("rob-d30r", "rob", (EVEN, "impactors.clearance=0.03"), "ROB 119 rpm, 286 kg, d = 30 mm, random start",
+        random_start=True),
     Run("da-none", "da", OFF, "DA 91 rpm Coulomb, no dampers"),
     Run("da-even", "da", (EVEN,), "DA 91 rpm Coulomb, even masses, mu_A = 0.002"),
     Run("da-mode", "da", (MODE,), "DA 91 rpm Coulomb, mode-oriented masses"),
@@ -49,13 +76,38 @@ RUNS = [
 ]
 
 
+# The paper's clearance comparison (Figs 11-13) needs impactors that are already moving: from
+# the case's concentric start the collar's orbit (< 20 mm) never reaches a 20 or 30 mm wall.
+ENSEMBLES = [
+    Ensemble("rob-clearance", "rob", (EVEN,), "impactors.clearance", (0.01, 0.02, 0.03),
+             "ROB 119 rpm, 286 kg, d = 10 / 20 / 30 mm, random impactor starts"),
+]
+
+
 @dataclass(frozen=True)
 class Claim:
     text: str
     paper: float | str
     measure: object = field(repr=False)  # summaries -> float | bool
     unit: str = ""
-    kind: str = "value"  # "value": within 25 %; "trend": a boolean the paper asserts
+    kind: str = "value"  # "value": within 25 %; "trend": a boolean the paper asserts;
+    # "paired": a trend over an ensemble, measured as (mean, standard error, members) of the
+    # per-start difference that the paper says is positive
+
+
+def _paired(key, metric, larger, smaller):
+    """The per-start difference ``metric[larger] - metric[smaller]`` of ensemble `key`
+    (indices into its axis values), over the starts that succeeded at both:
+    ``(mean, standard error, starts used)``."""
+
+    def measure(s):
+        x = np.asarray(s[key]["members"][metric], dtype=float)
+        d = x[larger] - x[smaller]
+        d = d[np.isfinite(d)]
+        se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else float("nan")
+        return float(d.mean()) if d.size else float("nan"), se, int(d.size)
+
+    return measure
 
 
 def _amp(key, p):
@@ -73,10 +125,16 @@ CLAIMS = [
           lambda s: all(s["rob-286"]["amplitude_mm"][p] < s["rob-none"]["amplitude_mm"][p] for p in "BC"), kind="trend"),
     Claim("ROB: 286 kg suppresses more than 143 kg (B)", "yes",
           lambda s: s["rob-286"]["amplitude_mm"]["B"] < s["rob-143"]["amplitude_mm"]["B"], kind="trend"),
-    Claim("ROB: d = 20 mm suppresses more than d = 30 mm (C)", "yes",
-          lambda s: s["rob-d20"]["amplitude_mm"]["C"] < s["rob-d30"]["amplitude_mm"]["C"], kind="trend"),
-    Claim("ROB: d = 10 mm suppresses less than d = 20 mm (C)", "yes",
-          lambda s: s["rob-286"]["amplitude_mm"]["C"] > s["rob-d20"]["amplitude_mm"]["C"], kind="trend"),
+    Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at B (amplitude d30 - d20)", "yes",
+          _paired("rob-clearance", "amplitude_B", 2, 1), "mm", kind="paired"),
+    Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at C (amplitude d30 - d20)", "yes",
+          _paired("rob-clearance", "amplitude_C", 2, 1), "mm", kind="paired"),
+    Claim("ROB, random starts: d = 10 mm leaves more whirl at C than d = 20 mm (amplitude d10 - d20)", "yes",
+          _paired("rob-clearance", "amplitude_C", 0, 1), "mm", kind="paired"),
+    Claim("ROB, random starts: impacts more frequent at d = 20 mm than at 30 mm (contact fraction d20 - d30)",
+          "yes", _paired("rob-clearance", "contact_fraction", 1, 2), "", kind="paired"),
+    Claim("ROB, random starts: impacts more frequent at d = 10 mm than at 20 mm (contact fraction d10 - d20)",
+          "yes", _paired("rob-clearance", "contact_fraction", 0, 1), "", kind="paired"),
     Claim("DA amplitude at D, no dampers", 14.0, _amp("da-none", "D"), "mm"),
     Claim("DA amplitude at D, even masses", 7.0, _amp("da-even", "D"), "mm"),
     Claim("DA amplitude at D, mode-oriented masses", 4.0, _amp("da-mode", "D"), "mm"),
@@ -104,8 +162,8 @@ FIGURES = [
                                                                 ("rob-143", "143 kg, 117 rpm")], "B", False),
     ("fig08-09_rob_C", "ROB: displacement and velocity at C", [("rob-none", "no impactors"), ("rob-286", "286 kg"),
                                                                 ("rob-143", "143 kg, 117 rpm")], "C", False),
-    ("fig11-13_rob_clearance", "ROB: clearance 10 / 20 / 30 mm at C", [("rob-286", "d = 10 mm"), ("rob-d20", "d = 20 mm"),
-                                                                       ("rob-d30", "d = 30 mm")], "C", False),
+    ("fig11-13_rob_clearance", "ROB: clearance 10 / 20 / 30 mm at C, one random impactor start",
+     [("rob-d10r", "d = 10 mm"), ("rob-d20r", "d = 20 mm"), ("rob-d30r", "d = 30 mm")], "C", False),
     ("fig15-16_da_coulomb", "DA Coulomb at 91 rpm, point D", [("da-none", "no dampers"), ("da-even", "even"),
                                                               ("da-mode", "mode-oriented")], "D", True),
     ("fig17-19_da_stribeck", "DA Stribeck at 91 rpm, point D", [("st-none", "no dampers"), ("st-mode", "mu_A = 0.002"),

@@ -3,12 +3,19 @@
 Runs are simulated one after the other through one compiled function, which
 XLA compiles once per case structure (static switches and counts) and reuses.
 They are not `vmap`ped: adaptive steps differ widely between runs (a stuck bit,
-a locked damper), and a batch advances at the pace of its slowest member.
+a locked damper), and a batch advances at the pace of its slowest member. The
+ensembles (one design axis from many random impactor starts, whose runs take
+similar steps) are batched through `drilljax.sweep.sweep`.
+
+A trend over an ensemble is judged on the per-start difference the paper says is
+positive: it *holds* if the mean exceeds `SIGNIFICANCE` standard errors, *fails*
+if it is that far below zero, and is *not resolved* otherwise.
 """
 
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import jax
@@ -16,19 +23,34 @@ import numpy as np
 from tqdm import tqdm
 
 from .casefile import build, load_case_dict
+from .dynamics import build_vector_field
+from .ensemble import ensemble_keys, random_initial_state
 from .metrics import point_rows, summary
-from .paper import CLAIMS, FIGURES, RUNS, Run
+from .paper import CLAIMS, ENSEMBLE_SEED, ENSEMBLES, FIGURES, RUNS, Ensemble, Run
 from .results import write_atomic
 from .simulate import check, simulate
 
 QUICK_DURATION = 3.0
+SIGNIFICANCE = 2.0  # standard errors
+RANDOM_SPREAD = 0.9  # `random_initial_state`: start anywhere in the inner 90 % of the cup
 
 
-def _case(run: Run, quick: bool):
+def _case(run: Run | Ensemble, quick: bool):
     d = load_case_dict(run.case, run.overrides)
     d["simulation"]["duration"] = QUICK_DURATION if quick else run.duration
     d["simulation"]["window"] = min(d["simulation"]["window"], 0.4 * d["simulation"]["duration"])
     return build(d)
+
+
+def members(ensemble: Ensemble, quick: bool) -> int:
+    return ensemble.quick_members if quick else ensemble.members
+
+
+def first_start_key():
+    """The PRNG key of the first random start of every ensemble, the one `Run.random_start`
+    uses (with JAX's partitionable threefry, the default, a split key does not depend on
+    how many keys are split)."""
+    return ensemble_keys(ENSEMBLE_SEED, 1)[0]
 
 
 def run_all(runs=RUNS, quick: bool = False, progress: bool = True) -> dict:
@@ -39,8 +61,52 @@ def run_all(runs=RUNS, quick: bool = False, progress: bool = True) -> dict:
     for r in bar:
         bar.set_postfix_str(r.key)
         case = _case(r, quick)
-        out[r.key] = (case, check(run(case)))
+        y0 = None
+        if r.random_start:
+            y0 = random_initial_state(build_vector_field(case), first_start_key(), case.simulation.start,
+                                      RANDOM_SPREAD)
+        out[r.key] = (case, check(run(case, y0=y0)))
     return out
+
+
+def ensemble_summary(ds) -> dict:
+    """JSON-ready summary of an ensemble dataset: the axis values, the members' metrics
+    per value (amplitudes and RMS in mm, contact fraction), their means and standard errors."""
+    axis = next(k for k in ds.coords if k != "ensemble")
+    names = [v for v in ds.data_vars if v.startswith(("amplitude_", "rms_")) and not v.endswith(("_mean", "_stderr"))]
+    names.append("contact_fraction")
+
+    def listed(v, name):
+        return (np.asarray(ds[v].values, dtype=float) * (1.0 if name == "contact_fraction" else 1e3)).tolist()
+
+    return dict(axis=axis, values=np.asarray(ds[axis].values, dtype=float).tolist(),
+                starts=int(ds.sizes["ensemble"]), n_ok=np.asarray(ds["n_ok"].values).tolist(),
+                members={n: listed(n, n) for n in names},
+                mean={n: listed(f"{n}_mean", n) for n in names},
+                stderr={n: listed(f"{n}_stderr", n) for n in names})
+
+
+def run_ensembles(ensembles=ENSEMBLES, quick: bool = False, progress: bool = True) -> dict:
+    """Run every ensemble with `drilljax.sweep.sweep`; returns ``{key: ensemble_summary}``."""
+    from .sweep import sweep
+
+    out = {}
+    for e in ensembles:
+        if progress:
+            print(f"reproduce: {e.label} ({members(e, quick)} starts x {len(e.values)} values)", file=sys.stderr)
+        ds = sweep(_case(e, quick), {e.axis: list(e.values)}, ensemble=members(e, quick), seed=ENSEMBLE_SEED,
+                   progress=progress)
+        out[e.key] = ensemble_summary(ds)
+    return out
+
+
+def verdict(mean: float, stderr: float) -> str:
+    """``"holds"``, ``"fails"`` or ``"unresolved"`` for a difference the paper says is positive."""
+    if not np.isfinite(stderr):
+        return "unresolved"
+    if mean > SIGNIFICANCE * stderr:
+        return "holds"
+    return "fails" if mean < -SIGNIFICANCE * stderr else "unresolved"
 
 
 def compare(summaries: dict) -> list[dict]:
@@ -53,6 +119,11 @@ def compare(summaries: dict) -> list[dict]:
         if c.kind == "trend":
             rows.append(dict(claim=c.text, paper=c.paper, drilljax="yes" if value else "no",
                              agrees=bool(value)))
+        elif c.kind == "paired":
+            mean, se, n = value
+            v = verdict(mean, se)
+            rows.append(dict(claim=c.text, paper=c.paper, difference=round(mean, 4), stderr=round(se, 4),
+                             starts=n, unit=c.unit, verdict=v, agrees=v == "holds"))
         else:
             rel = float(value) / float(c.paper) - 1.0
             rows.append(dict(claim=c.text, paper=c.paper, drilljax=round(float(value), 3), unit=c.unit,
@@ -62,8 +133,14 @@ def compare(summaries: dict) -> list[dict]:
 
 def markdown_table(rows: list[dict]) -> str:
     lines = ["| claim | paper | drilljax | agreement |", "|---|---|---|---|"]
+    words = {"holds": "trend holds", "fails": "trend FAILS",
+             "unresolved": f"not resolved (within {SIGNIFICANCE:g} standard errors)"}
     for r in rows:
-        if "agrees" in r:
+        if "verdict" in r:
+            unit = f" {r['unit']}" if r["unit"] else ""
+            value = f"{r['difference']:+.3g} ± {r['stderr']:.2g}{unit} ({r['starts']} starts)"
+            lines.append(f"| {r['claim']} | {r['paper']} | {value} | {words[r['verdict']]} |")
+        elif "agrees" in r:
             agree = "trend holds" if r["agrees"] else "trend FAILS"
             lines.append(f"| {r['claim']} | {r['paper']} | {r['drilljax']} | {agree} |")
         else:
@@ -112,11 +189,14 @@ def figures(results: dict, out: Path) -> list[Path]:
     return paths
 
 
-def reproduce(out: str | Path, quick: bool = False, progress: bool = True, runs=RUNS) -> list[dict]:
-    """Run the paper's cases, write figures, ``comparison.md`` and ``comparison.json`` to `out`."""
+def reproduce(out: str | Path, quick: bool = False, progress: bool = True, runs=RUNS,
+              ensembles=ENSEMBLES) -> list[dict]:
+    """Run the paper's cases and ensembles, write figures, ``summaries.json``, ``comparison.md``
+    and ``comparison.json`` to `out`."""
     out = Path(out)
     results = run_all(runs, quick, progress)
     summaries = {k: summary(c, r) for k, (c, r) in results.items()}
+    summaries.update(run_ensembles(ensembles, quick, progress))
     rows = compare(summaries)
     figures(results, out)
     write_atomic(out / "summaries.json", lambda p: Path(p).write_text(json.dumps(summaries, indent=2)))

@@ -296,3 +296,21 @@ def test_impactors_reduce_whirl_at_critical_speed(case_name, point, extra):
         case = drilljax.load_case(case_name, base + [f"impactors.enabled={'true' if on else 'false'}"])
         amp[on] = float(amplitude(case, simulate(case), point))
     assert amp[True] < 0.95 * amp[False]  # measured: B -7 %, C -10 %, D -39 % (8 s)
+
+
+def test_contact_fraction_counts_window_samples_in_contact():
+    """The contact fraction is the share of (sample, impactor) pairs in contact over the final
+    window only; with no impactors it is 0."""
+    from drilljax.metrics import contact_fraction
+    from drilljax.simulate import Result
+
+    case = drilljax.load_case("rob", ["simulation.window=0.5"])
+    ts = jnp.linspace(0.0, 1.0, 11)  # the window holds the last 6 samples
+    contact = np.zeros((11, 2))
+    contact[:5] = 1.0  # before the window: ignored
+    contact[5:, 1] = 1.0  # the second impactor rides its wall throughout the window
+    contact[[6, 8, 10], 0] = 1.0  # the first touches at 3 of the 6 samples
+    res = Result(ts=ts, outputs={"contact": jnp.asarray(contact)}, final=None, steps=0, result=0, nodes=())
+    assert float(contact_fraction(case, res)) == pytest.approx((3 + 6) / 12)
+    none = Result(ts=ts, outputs={"contact": jnp.zeros((11, 0))}, final=None, steps=0, result=0, nodes=())
+    assert float(contact_fraction(case, none)) == 0.0
