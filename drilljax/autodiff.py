@@ -19,7 +19,7 @@ from jax.flatten_util import ravel_pytree
 
 from .case import Case
 from .dynamics import build_vector_field
-from .ensemble import random_initial_state
+from .ensemble import DEFAULT_SPREAD, random_initial_state
 from .estimate import GradientEstimate
 from .objectives import Objective
 from .simulate import result_message, simulate
@@ -101,7 +101,7 @@ def _growth_rate(ts: np.ndarray, n: np.ndarray) -> float:
 
 def ad_gradient(case_fn: Callable[..., Case], objective: Objective, params, *, key=None,
                 duration: float | None = None, growth_threshold: float = DEFAULT_GROWTH_THRESHOLD,
-                mode: str = "reverse", spread: float = 0.9) -> GradientEstimate:
+                mode: str = "reverse", spread: float = DEFAULT_SPREAD) -> GradientEstimate:
     r"""Exact gradient of `objective` for one simulation of ``case_fn(params)``, with a guard.
 
     **Arguments:** `case_fn` maps the parameter pytree to a `Case` (e.g.

@@ -85,7 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("reproduce", help="run the paper's cases and write figures and a comparison table")
     r.add_argument("--out", metavar="DIR", default="drilljax-reproduce",
                    help="output folder (default drilljax-reproduce)")
-    r.add_argument("--quick", action="store_true", help="short runs (3 s) for a fast check of the whole pipeline")
+    r.add_argument("--quick", action="store_true",
+                   help="short runs (3 s, 4 random starts per ensemble) for a fast check of the whole pipeline")
     r.add_argument("--json", action="store_true", help="print the comparison table as JSON")
     return p
 

@@ -27,6 +27,8 @@ from .case import Case
 from .contact import contact_stiffness, impact_forces
 from .reduced import ReducedModel, reduce
 
+CONTACT_REACH = 3.0  # smoothing widths: `VectorField.contact_state`
+
 
 class State(eqx.Module):
     q: Float[Array, " n"]  # modal coordinates [q_v, q_w, q_t]
@@ -159,6 +161,15 @@ class VectorField(eqx.Module):
             q=y.qd, qd=acc, imp_pos=y.imp_vel, imp_vel=acc_imp,
             imp_spin=spin_imp, damper_speed=dmp, dissipated=dissipation,
         )
+
+    def contact_state(self, f: Forces):
+        """1.0 for each impactor in contact, else 0.0: within `CONTACT_REACH` smoothing widths
+        of its wall (``delta > -3 gap_width``), where the smoothed law still carries
+        ``k (0.049 gap_width)^1.5`` (0.6 N for the default steel contact). ``delta > 0`` would
+        miss impactors that ride the wall under a light load: their penetration settles
+        within the smoothing width, below zero (-0.3 to -0.9 um at 16-35 N in `da` at 3 mm)."""
+        delta = jnp.sqrt(jnp.sum(f.rel_pos**2, -1)) - self.clearance
+        return (delta > -CONTACT_REACH * self.gap_width).astype(float)
 
     def energy(self, y: State, f: Forces | None = None):
         """Mechanical energy (J) relative to the rigidly rotating string: modal kinetic and

@@ -13,8 +13,10 @@ import jax.numpy as jnp
 
 from .dynamics import State, VectorField, initial_state
 
+DEFAULT_SPREAD = 0.9  # start anywhere in the inner 90 % of the cup
 
-def random_initial_state(vf: VectorField, key, start: str = "rest", spread: float = 0.9) -> State:
+
+def random_initial_state(vf: VectorField, key, start: str = "rest", spread: float = DEFAULT_SPREAD) -> State:
     """The case's starting state with every impactor moved to a random point of its cup.
 
     Each impactor's centre is drawn uniformly from the disc of radius

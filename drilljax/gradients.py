@@ -42,6 +42,7 @@ from jax.flatten_util import ravel_pytree
 
 from .autodiff import DEFAULT_GROWTH_THRESHOLD, GUARD_CHANNELS, ad_gradient
 from .case import Case
+from .ensemble import DEFAULT_SPREAD
 from .estimate import GradientEstimate
 from .objectives import Objective, run
 
@@ -309,7 +310,7 @@ def central_differences(f: Callable, params, keys, *, step, batch: int | None = 
 
 
 def objective_fn(base_case: Case, space, objective, *, duration: float | None = None,
-                 spread: float = 0.9) -> Callable:
+                 spread: float = DEFAULT_SPREAD) -> Callable:
     """``f(params, key) -> (value, ok)`` for `spsa`: the unconstrained parameters `params` of
     `space` (a `drilljax.design.DesignSpace`) applied to `base_case`, run from the random start
     of `key` (`drilljax.objectives.run`; ``key=None``: the case's own start) for `duration`

@@ -4,8 +4,12 @@ Whirl amplitude is the largest radial displacement of a point over the final
 window; stick-slip is flagged when the bit speed in that window falls below
 ``stick_threshold`` times the top-drive speed or rises above
 ``overspeed_threshold`` times it; impacts are contact onsets over the whole run;
-the contact fraction is the share of the final window an impactor spends touching
-its wall, averaged over the impactors.
+the impact rate counts contact onsets per impactor and second over the final
+window; the contact fraction is the share of the window an impactor spends
+touching its wall, averaged over the impactors. Both are read from the sampled
+contact state (``save_rate``): a contact shorter than the sample interval (a
+Hertz impact lasts about 1 ms) may fall between samples, so compare them only
+between runs saved at the same rate.
 """
 
 from __future__ import annotations
@@ -68,6 +72,18 @@ def contact_fraction(case: Case, result: Result):
     return jnp.sum(jnp.where(m[:, None], c, 0.0)) / (jnp.sum(m) * c.shape[-1])
 
 
+def impact_rate(case: Case, result: Result):
+    """Contact onsets (0 -> 1 transitions of the sampled contact state) per impactor and
+    second over the final window, 1/s (0 with no impactors)."""
+    c = result.outputs["contact"]
+    if c.shape[-1] == 0:
+        return jnp.zeros(())
+    m = window_mask(case, result)
+    onset = (c[1:] > 0.5) & (c[:-1] < 0.5) & m[1:, None] & m[:-1, None]
+    span = jnp.max(jnp.where(m, result.ts, -jnp.inf)) - jnp.min(jnp.where(m, result.ts, jnp.inf))
+    return jnp.sum(onset) / (span * c.shape[-1])
+
+
 def impacts(result: Result):
     """Number of contact onsets (0 -> 1 transitions of the sampled contact state), all impactors."""
     c = result.outputs["contact"]
@@ -78,7 +94,7 @@ def impacts(result: Result):
 
 def summary(case: Case, result: Result) -> dict:
     """JSON-ready summary (host values): amplitudes (mm), bit speed (rpm), stick-slip, impacts,
-    contact fraction."""
+    impact rate (1/s per impactor), contact fraction."""
     lo, hi, mean = (float(x) / RPM for x in bit_speed_stats(case, result))
     top = float(case.operation.rpm)
     sim = case.simulation
@@ -89,6 +105,7 @@ def summary(case: Case, result: Result) -> dict:
         bit_rpm=dict(min=lo, max=hi, mean=mean),
         stick_slip=bool(lo < sim.stick_threshold * top or hi > sim.overspeed_threshold * top),
         impacts=int(impacts(result)),
+        impact_rate=float(impact_rate(case, result)),
         contact_fraction=float(contact_fraction(case, result)),
         peak_contact_force_n=float(jnp.max(result.outputs["contact_force"], initial=0.0)),
         steps=int(result.steps),

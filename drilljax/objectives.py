@@ -28,8 +28,17 @@ import jax.numpy as jnp
 
 from .case import Case, replace
 from .dynamics import build_vector_field
-from .ensemble import random_initial_state
-from .metrics import REPORTED_POINTS, amplitude, bit_speed_stats, contact_fraction, point_rows, rms_radius, window_mask
+from .ensemble import DEFAULT_SPREAD, random_initial_state
+from .metrics import (
+    REPORTED_POINTS,
+    amplitude,
+    bit_speed_stats,
+    contact_fraction,
+    impact_rate,
+    point_rows,
+    rms_radius,
+    window_mask,
+)
 from .simulate import Result, simulate
 
 
@@ -93,8 +102,8 @@ def objective(name: str, point: str = "D") -> Objective:
 
 def metric_arrays(case: Case, result: Result) -> dict:
     """Every metric of a run as jax scalars (SI units): whirl peak and RMS at B, C, D,
-    bit speed min/max/mean (rad/s), stick-slip severity, peak contact force, contact fraction,
-    steps, result code."""
+    bit speed min/max/mean (rad/s), stick-slip severity, peak contact force, impact rate,
+    contact fraction, steps, result code."""
     out = {}
     for p in point_rows(case, result, REPORTED_POINTS):
         out[f"amplitude_{p}"] = amplitude(case, result, p)
@@ -102,17 +111,17 @@ def metric_arrays(case: Case, result: Result) -> dict:
     lo, hi, mean = bit_speed_stats(case, result)
     out.update(bit_speed_min=lo, bit_speed_max=hi, bit_speed_mean=mean,
                stick_slip=_stick_slip(case, result), contact_force_peak=_contact_peak(case, result),
-               contact_fraction=contact_fraction(case, result),
+               impact_rate=impact_rate(case, result), contact_fraction=contact_fraction(case, result),
                steps=result.steps, result=result.result)
     return out
 
 
 METRIC_UNITS = {"amplitude": "m", "rms": "m", "bit_speed_min": "rad/s", "bit_speed_max": "rad/s",
-                "bit_speed_mean": "rad/s", "stick_slip": "1", "contact_force_peak": "N", "contact_fraction": "1",
-                "steps": "1", "result": "1"}
+                "bit_speed_mean": "rad/s", "stick_slip": "1", "contact_force_peak": "N", "impact_rate": "1/s",
+                "contact_fraction": "1", "steps": "1", "result": "1"}
 
 
-def run(case: Case, key=None, *, duration: float | None = None, spread: float = 0.9) -> Result:
+def run(case: Case, key=None, *, duration: float | None = None, spread: float = DEFAULT_SPREAD) -> Result:
     """Simulate `case` saving only its final window, from the case's start or, with a
     PRNG `key`, from the random start `random_initial_state` draws from it."""
     y0 = None

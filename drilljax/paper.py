@@ -27,7 +27,7 @@ class Run:
     overrides: tuple[str, ...]
     label: str
     duration: float = 10.0
-    random_start: bool = False  # start from the first random start of the ensembles (`ENSEMBLE_SEED`)
+    ensemble: str | None = None  # key of an `Ensemble`: start from its first random start
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,11 @@ class Ensemble:
     quick_members: int = 4
     duration: float = 10.0
 
+    def __post_init__(self):
+        if min(self.members, self.quick_members) < 2:
+            raise ValueError(f"ensemble {self.key!r}: members and quick_members must be at least 2 "
+                             f"(a standard error needs two starts), got {self.members}, {self.quick_members}")
+
 
 ENSEMBLE_SEED = 0
 
@@ -53,11 +58,11 @@ RUNS = [
     Run("rob-none", "rob", ("impactors.enabled=false",), "ROB 119 rpm, no impactors"),
     Run("rob-286", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm"),
     Run("rob-143", "rob", (HALF, "operation.rpm=117.0"), "ROB 117 rpm, 143 kg, d = 10 mm"),
-    Run("rob-d10r", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm, random start", random_start=True),
+    Run("rob-d10r", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm, random start", ensemble="rob-clearance"),
     Run("rob-d20r", "rob", (EVEN, "impactors.clearance=0.02"), "ROB 119 rpm, 286 kg, d = 20 mm, random start",
-        random_start=True),
+        ensemble="rob-clearance"),
     Run("rob-d30r", "rob", (EVEN, "impactors.clearance=0.03"), "ROB 119 rpm, 286 kg, d = 30 mm, random start",
-        random_start=True),
+        ensemble="rob-clearance"),
     Run("da-none", "da", OFF, "DA 91 rpm Coulomb, no dampers"),
     Run("da-even", "da", (EVEN,), "DA 91 rpm Coulomb, even masses, mu_A = 0.002"),
     Run("da-mode", "da", (MODE,), "DA 91 rpm Coulomb, mode-oriented masses"),
@@ -91,18 +96,25 @@ class Claim:
     measure: object = field(repr=False)  # summaries -> float | bool
     unit: str = ""
     kind: str = "value"  # "value": within 25 %; "trend": a boolean the paper asserts;
-    # "paired": a trend over an ensemble, measured as (mean, standard error, members) of the
+    # "paired": a trend over an ensemble, measured as (mean, standard error, starts) of the
     # per-start difference that the paper says is positive
 
 
 def _paired(key, metric, larger, smaller):
-    """The per-start difference ``metric[larger] - metric[smaller]`` of ensemble `key`
-    (indices into its axis values), over the starts that succeeded at both:
-    ``(mean, standard error, starts used)``."""
+    """The per-start difference ``metric(larger) - metric(smaller)`` of ensemble `key` at two
+    of its axis values, over the starts that succeeded at both: ``(mean, standard error, starts)``."""
 
     def measure(s):
-        x = np.asarray(s[key]["members"][metric], dtype=float)
-        d = x[larger] - x[smaller]
+        e = s[key]
+        x = np.asarray(e["members"][metric], dtype=float)
+
+        def at(v):
+            hit = np.flatnonzero(np.isclose(e["values"], v, rtol=1e-9, atol=0.0))
+            if hit.size != 1:
+                raise ValueError(f"ensemble {key!r} has no {e['axis']} = {v} (values {e['values']})")
+            return x[hit[0]]
+
+        d = at(larger) - at(smaller)
         d = d[np.isfinite(d)]
         se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else float("nan")
         return float(d.mean()) if d.size else float("nan"), se, int(d.size)
@@ -126,15 +138,15 @@ CLAIMS = [
     Claim("ROB: 286 kg suppresses more than 143 kg (B)", "yes",
           lambda s: s["rob-286"]["amplitude_mm"]["B"] < s["rob-143"]["amplitude_mm"]["B"], kind="trend"),
     Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at B (amplitude d30 - d20)", "yes",
-          _paired("rob-clearance", "amplitude_B", 2, 1), "mm", kind="paired"),
+          _paired("rob-clearance", "amplitude_B", 0.03, 0.02), "mm", kind="paired"),
     Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at C (amplitude d30 - d20)", "yes",
-          _paired("rob-clearance", "amplitude_C", 2, 1), "mm", kind="paired"),
+          _paired("rob-clearance", "amplitude_C", 0.03, 0.02), "mm", kind="paired"),
     Claim("ROB, random starts: d = 10 mm leaves more whirl at C than d = 20 mm (amplitude d10 - d20)", "yes",
-          _paired("rob-clearance", "amplitude_C", 0, 1), "mm", kind="paired"),
-    Claim("ROB, random starts: impacts more frequent at d = 20 mm than at 30 mm (contact fraction d20 - d30)",
-          "yes", _paired("rob-clearance", "contact_fraction", 1, 2), "", kind="paired"),
-    Claim("ROB, random starts: impacts more frequent at d = 10 mm than at 20 mm (contact fraction d10 - d20)",
-          "yes", _paired("rob-clearance", "contact_fraction", 0, 1), "", kind="paired"),
+          _paired("rob-clearance", "amplitude_C", 0.01, 0.02), "mm", kind="paired"),
+    Claim("ROB, random starts: impacts more frequent at d = 20 mm than at 30 mm (impact rate d20 - d30)",
+          "yes", _paired("rob-clearance", "impact_rate", 0.02, 0.03), "1/s", kind="paired"),
+    Claim("ROB, random starts: impacts more frequent at d = 10 mm than at 20 mm (impact rate d10 - d20)",
+          "yes", _paired("rob-clearance", "impact_rate", 0.01, 0.02), "1/s", kind="paired"),
     Claim("DA amplitude at D, no dampers", 14.0, _amp("da-none", "D"), "mm"),
     Claim("DA amplitude at D, even masses", 7.0, _amp("da-even", "D"), "mm"),
     Claim("DA amplitude at D, mode-oriented masses", 4.0, _amp("da-mode", "D"), "mm"),

@@ -8,8 +8,10 @@ ensembles (one design axis from many random impactor starts, whose runs take
 similar steps) are batched through `drilljax.sweep.sweep`.
 
 A trend over an ensemble is judged on the per-start difference the paper says is
-positive: it *holds* if the mean exceeds `SIGNIFICANCE` standard errors, *fails*
-if it is that far below zero, and is *not resolved* otherwise.
+positive, by a two-sided Student t interval of `CONFIDENCE` on its mean: the trend
+*holds* if the interval lies above zero, *fails* if it lies below, and is *not
+resolved* if it contains zero. Each claim is judged on its own (no correction for
+judging several), and the few, short starts of ``--quick`` rarely resolve one.
 """
 
 from __future__ import annotations
@@ -20,19 +22,19 @@ from pathlib import Path
 
 import jax
 import numpy as np
+from scipy.stats import t as student_t
 from tqdm import tqdm
 
 from .casefile import build, load_case_dict
 from .dynamics import build_vector_field
-from .ensemble import ensemble_keys, random_initial_state
+from .ensemble import DEFAULT_SPREAD, ensemble_keys, random_initial_state
 from .metrics import point_rows, summary
 from .paper import CLAIMS, ENSEMBLE_SEED, ENSEMBLES, FIGURES, RUNS, Ensemble, Run
 from .results import write_atomic
 from .simulate import check, simulate
 
 QUICK_DURATION = 3.0
-SIGNIFICANCE = 2.0  # standard errors
-RANDOM_SPREAD = 0.9  # `random_initial_state`: start anywhere in the inner 90 % of the cup
+CONFIDENCE = 0.95
 
 
 def _case(run: Run | Ensemble, quick: bool):
@@ -42,19 +44,19 @@ def _case(run: Run | Ensemble, quick: bool):
     return build(d)
 
 
-def members(ensemble: Ensemble, quick: bool) -> int:
+def n_members(ensemble: Ensemble, quick: bool) -> int:
     return ensemble.quick_members if quick else ensemble.members
 
 
-def first_start_key():
-    """The PRNG key of the first random start of every ensemble, the one `Run.random_start`
-    uses (with JAX's partitionable threefry, the default, a split key does not depend on
-    how many keys are split)."""
-    return ensemble_keys(ENSEMBLE_SEED, 1)[0]
+def first_start_key(ensemble: Ensemble, quick: bool):
+    """The PRNG key of the first random start of `ensemble` (the start of a `Run` that names it)."""
+    return ensemble_keys(ENSEMBLE_SEED, n_members(ensemble, quick))[0]
 
 
-def run_all(runs=RUNS, quick: bool = False, progress: bool = True) -> dict:
-    """Simulate every run; returns ``{key: (case, result)}``."""
+def run_all(runs=RUNS, quick: bool = False, progress: bool = True, ensembles=ENSEMBLES) -> dict:
+    """Simulate every run (a run that names an ensemble from that ensemble's first start);
+    returns ``{key: (case, result)}``."""
+    by_key = {e.key: e for e in ensembles}
     run = jax.jit(simulate)
     out = {}
     bar = tqdm(runs, desc="reproduce", unit="run", disable=not progress)
@@ -62,22 +64,24 @@ def run_all(runs=RUNS, quick: bool = False, progress: bool = True) -> dict:
         bar.set_postfix_str(r.key)
         case = _case(r, quick)
         y0 = None
-        if r.random_start:
-            y0 = random_initial_state(build_vector_field(case), first_start_key(), case.simulation.start,
-                                      RANDOM_SPREAD)
+        if r.ensemble is not None:
+            y0 = random_initial_state(build_vector_field(case), first_start_key(by_key[r.ensemble], quick),
+                                      case.simulation.start, DEFAULT_SPREAD)
         out[r.key] = (case, check(run(case, y0=y0)))
     return out
 
 
 def ensemble_summary(ds) -> dict:
     """JSON-ready summary of an ensemble dataset: the axis values, the members' metrics
-    per value (amplitudes and RMS in mm, contact fraction), their means and standard errors."""
+    per value (amplitudes and RMS in mm, impact rate in 1/s, contact fraction), their means
+    and standard errors."""
     axis = next(k for k in ds.coords if k != "ensemble")
     names = [v for v in ds.data_vars if v.startswith(("amplitude_", "rms_")) and not v.endswith(("_mean", "_stderr"))]
-    names.append("contact_fraction")
+    names += ["impact_rate", "contact_fraction"]
 
     def listed(v, name):
-        return (np.asarray(ds[v].values, dtype=float) * (1.0 if name == "contact_fraction" else 1e3)).tolist()
+        scale = 1e3 if name.startswith(("amplitude_", "rms_")) else 1.0
+        return (np.asarray(ds[v].values, dtype=float) * scale).tolist()
 
     return dict(axis=axis, values=np.asarray(ds[axis].values, dtype=float).tolist(),
                 starts=int(ds.sizes["ensemble"]), n_ok=np.asarray(ds["n_ok"].values).tolist(),
@@ -93,20 +97,27 @@ def run_ensembles(ensembles=ENSEMBLES, quick: bool = False, progress: bool = Tru
     out = {}
     for e in ensembles:
         if progress:
-            print(f"reproduce: {e.label} ({members(e, quick)} starts x {len(e.values)} values)", file=sys.stderr)
-        ds = sweep(_case(e, quick), {e.axis: list(e.values)}, ensemble=members(e, quick), seed=ENSEMBLE_SEED,
+            print(f"reproduce: {e.label} ({n_members(e, quick)} starts x {len(e.values)} values)", file=sys.stderr)
+        ds = sweep(_case(e, quick), {e.axis: list(e.values)}, ensemble=n_members(e, quick), seed=ENSEMBLE_SEED,
                    progress=progress)
         out[e.key] = ensemble_summary(ds)
     return out
 
 
-def verdict(mean: float, stderr: float) -> str:
-    """``"holds"``, ``"fails"`` or ``"unresolved"`` for a difference the paper says is positive."""
-    if not np.isfinite(stderr):
+def verdict(mean: float, stderr: float, starts: int) -> str:
+    """``"holds"``, ``"fails"`` or ``"unresolved"`` for a difference the paper says is positive:
+    where the `CONFIDENCE` t interval ``mean +- t(starts - 1) stderr`` lies."""
+    if starts < 2 or not (np.isfinite(mean) and np.isfinite(stderr)):
         return "unresolved"
-    if mean > SIGNIFICANCE * stderr:
+    half = student_t.ppf(0.5 + CONFIDENCE / 2, starts - 1) * stderr
+    if mean - half > 0:
         return "holds"
-    return "fails" if mean < -SIGNIFICANCE * stderr else "unresolved"
+    return "fails" if mean + half < 0 else "unresolved"
+
+
+def _sig(x: float, digits: int = 4):
+    """`x` to `digits` significant figures; None (JSON null) if not finite."""
+    return float(f"{x:.{digits}g}") if np.isfinite(x) else None
 
 
 def compare(summaries: dict) -> list[dict]:
@@ -121,8 +132,8 @@ def compare(summaries: dict) -> list[dict]:
                              agrees=bool(value)))
         elif c.kind == "paired":
             mean, se, n = value
-            v = verdict(mean, se)
-            rows.append(dict(claim=c.text, paper=c.paper, difference=round(mean, 4), stderr=round(se, 4),
+            v = verdict(mean, se, n)
+            rows.append(dict(claim=c.text, paper=c.paper, difference=_sig(mean), stderr=_sig(se),
                              starts=n, unit=c.unit, verdict=v, agrees=v == "holds"))
         else:
             rel = float(value) / float(c.paper) - 1.0
@@ -134,11 +145,12 @@ def compare(summaries: dict) -> list[dict]:
 def markdown_table(rows: list[dict]) -> str:
     lines = ["| claim | paper | drilljax | agreement |", "|---|---|---|---|"]
     words = {"holds": "trend holds", "fails": "trend FAILS",
-             "unresolved": f"not resolved (within {SIGNIFICANCE:g} standard errors)"}
+             "unresolved": f"not resolved (the {100 * CONFIDENCE:g} % interval contains 0)"}
     for r in rows:
         if "verdict" in r:
             unit = f" {r['unit']}" if r["unit"] else ""
-            value = f"{r['difference']:+.3g} ± {r['stderr']:.2g}{unit} ({r['starts']} starts)"
+            value = (f"{r['difference']:+.3g} ± {r['stderr']:.2g}{unit} ({r['starts']} starts)"
+                     if r["stderr"] is not None else f"({r['starts']} starts)")
             lines.append(f"| {r['claim']} | {r['paper']} | {value} | {words[r['verdict']]} |")
         elif "agrees" in r:
             agree = "trend holds" if r["agrees"] else "trend FAILS"
@@ -194,7 +206,10 @@ def reproduce(out: str | Path, quick: bool = False, progress: bool = True, runs=
     """Run the paper's cases and ensembles, write figures, ``summaries.json``, ``comparison.md``
     and ``comparison.json`` to `out`."""
     out = Path(out)
-    results = run_all(runs, quick, progress)
+    clash = {r.key for r in runs} & {e.key for e in ensembles}
+    if clash:
+        raise ValueError(f"run and ensemble keys must differ: {sorted(clash)}")
+    results = run_all(runs, quick, progress, ensembles)
     summaries = {k: summary(c, r) for k, (c, r) in results.items()}
     summaries.update(run_ensembles(ensembles, quick, progress))
     rows = compare(summaries)

@@ -34,7 +34,7 @@ class Result(eqx.Module):
     `nodes`), ``bit_speed``, ``collar_speed`` (at the unbalance point) and
     ``damper_speed`` (t,) rad/s, ``impactor_rel`` (t, ni, 2) m and
     ``impactor_rel_velocity`` (t, ni, 2) m/s relative to the collar, ``contact``
-    (t, ni) 0/1, ``contact_force`` (t, ni) N, ``dissipated`` (t,) J, ``energy`` (t,) J
+    (t, ni) 0/1 (`VectorField.contact_state`), ``contact_force`` (t, ni) N, ``dissipated`` (t,) J, ``energy`` (t,) J
     (`VectorField.energy`).
     """
 
@@ -52,13 +52,12 @@ class Result(eqx.Module):
 
 def observe(vf: VectorField, t, y: State) -> dict:
     f = vf.forces(t, y)
-    delta = jnp.sqrt(jnp.sum(f.rel_pos**2, -1)) - vf.clearance
     rel_vel = y.imp_vel - f.station_vel
     return dict(
         lateral=f.lateral, lateral_velocity=f.lateral_velocity, bit_speed=f.bit_speed,
         impactor_rel_velocity=rel_vel, collar_speed=vf.spin + f.twist_rate[vf.unbalance_row],
         damper_speed=y.damper_speed, impactor_rel=f.rel_pos,
-        contact=(delta > 0).astype(float), contact_force=f.contact["normal_force"],
+        contact=vf.contact_state(f), contact_force=f.contact["normal_force"],
         dissipated=y.dissipated, energy=vf.energy(y, f),
     )
 

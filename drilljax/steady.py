@@ -221,6 +221,13 @@ def steady_amplitude(case: Case, fp: FixedPoint, point: str):
     return _radius(fp.lateral(vf)[rows[case.node(point)]])
 
 
+def _contact_fraction(vf: VectorField, f) -> jnp.ndarray:
+    """Share of impactors in contact (`VectorField.contact_state`, as the transient outputs)."""
+    if f.rel_pos.shape[0] == 0:
+        return jnp.zeros(())
+    return jnp.mean(vf.contact_state(f))
+
+
 def steady_metrics(case: Case, key=None) -> dict:
     """The metrics of `drilljax.objectives.metric_arrays` at the fixed point (a circular
     orbit: peak = RMS radius, bit at the top-drive speed), plus ``ok``, ``stable``,
@@ -239,7 +246,10 @@ def steady_metrics(case: Case, key=None) -> dict:
     normal = f.contact["normal_force"]
     out.update(bit_speed_min=f.bit_speed, bit_speed_max=f.bit_speed, bit_speed_mean=f.bit_speed,
                stick_slip=jnp.abs(f.bit_speed - vf.spin) / vf.spin,
-               contact_force_peak=jnp.max(normal, initial=0.0), steps=fp.steps,
+               contact_force_peak=jnp.max(normal, initial=0.0),
+               impact_rate=jnp.zeros(()),  # a fixed point holds each contact for good
+               contact_fraction=_contact_fraction(vf, f),
+               steps=fp.steps,
                result=jnp.where(fp.converged, 0, 1), ok=fp.converged, stable=fp.stable,
                max_real_eig=fp.max_real_eig, residual=fp.residual)
     return out

@@ -9,52 +9,83 @@ import pytest
 from drilljax import reproduce as rp
 from drilljax.ensemble import ensemble_keys
 from drilljax.grid import Axis
-from drilljax.paper import CLAIMS, ENSEMBLES, EVEN, Ensemble, Run
+from drilljax.paper import CLAIMS, ENSEMBLES, EVEN, RUNS, Ensemble, Run
 from drilljax.sweep import _dataset
 
 
-def test_verdict_needs_two_standard_errors():
-    assert rp.verdict(0.5, 0.2) == "holds"
-    assert rp.verdict(0.3, 0.2) == "unresolved"
-    assert rp.verdict(-0.3, 0.2) == "unresolved"
-    assert rp.verdict(-0.5, 0.2) == "fails"
-    assert rp.verdict(1.0, float("nan")) == "unresolved"  # one start: no standard error
+def test_verdict_is_a_t_interval_on_the_mean():
+    assert rp.verdict(0.5, 0.2, 12) == "holds"  # t(0.975, 11) = 2.20: 0.5 - 0.44 > 0
+    assert rp.verdict(0.4, 0.2, 12) == "unresolved"
+    assert rp.verdict(0.5, 0.2, 4) == "unresolved"  # t(0.975, 3) = 3.18: the same numbers from 4 starts
+    assert rp.verdict(-0.5, 0.2, 12) == "fails"
+    assert rp.verdict(1.0, float("nan"), 1) == "unresolved"  # one start: no standard error
+
+
+VALUES = [0.01, 0.02, 0.03]
 
 
 def _summaries(members: dict) -> dict:
-    return {"rob-clearance": {"members": members}}
+    return {"rob-clearance": {"axis": "impactors.clearance", "values": VALUES, "members": members}}
+
+
+B = [[17.0, 18.0, 17.5, 18.5], [15.0, 16.5, 15.0, np.nan], [17.0, 18.0, 17.0, 16.0]]
+C = [[10.0, 11.0, 10.0, 10.5], [9.0, 9.5, 9.5, 9.0], [9.5, 9.0, 9.6, 8.8]]
+RATE = [[5.0, 6.0, 5.5, 6.0], [3.0, 3.5, 3.0, 3.2], [2.0, 2.2, 1.8, 2.1]]
 
 
 def test_paired_claims_are_per_start_differences():
     """Each ensemble claim is judged on the mean and standard error of the per-start
-    difference, skipping starts that failed (NaN) at either value."""
-    b = [[17.0, 18.0, 17.5, 18.5], [15.0, 16.5, 15.0, np.nan], [17.0, 18.0, 17.0, 16.0]]
-    c = [[10.0, 11.0, 10.0, 10.5], [9.0, 9.5, 9.5, 9.0], [9.5, 9.0, 9.6, 8.8]]
-    cf = [[0.12, 0.13, 0.11, 0.12], [0.05, 0.04, 0.05, 0.04], [0.03, 0.03, 0.02, 0.03]]
-    rows = rp.compare(_summaries({"amplitude_B": b, "amplitude_C": c, "contact_fraction": cf}))
+    difference between two clearances, skipping starts that failed (NaN) at either."""
+    rows = rp.compare(_summaries({"amplitude_B": B, "amplitude_C": C, "impact_rate": RATE}))
     paired = [r for r in rows if "verdict" in r]
     assert len(paired) == sum(cl.kind == "paired" for cl in CLAIMS) == 5
     assert len(rows) == 5  # claims on runs that are missing are left out
     by = {r["claim"]: r for r in paired}
     b30 = by["ROB, random starts: d = 20 mm suppresses more than d = 30 mm at B (amplitude d30 - d20)"]
-    d = np.array(b[2][:3]) - np.array(b[1][:3])  # the fourth start failed at d = 20 mm
+    d = np.array(B[2][:3]) - np.array(B[1][:3])  # the fourth start failed at d = 20 mm
     assert b30["starts"] == 3
-    assert b30["difference"] == pytest.approx(d.mean(), abs=1e-4)
-    assert b30["stderr"] == pytest.approx(d.std(ddof=1) / np.sqrt(3), abs=1e-4)
+    assert b30["difference"] == pytest.approx(d.mean(), rel=1e-3)
+    assert b30["stderr"] == pytest.approx(d.std(ddof=1) / np.sqrt(3), rel=1e-2)
     assert b30["verdict"] == "holds" and b30["agrees"]
     c30 = by["ROB, random starts: d = 20 mm suppresses more than d = 30 mm at C (amplitude d30 - d20)"]
-    dc = np.array(c[2]) - np.array(c[1])
-    assert c30["difference"] == pytest.approx(-0.025) and c30["stderr"] == pytest.approx(dc.std(ddof=1) / 2, abs=1e-4)
+    dc = np.array(C[2]) - np.array(C[1])
+    assert c30["difference"] == pytest.approx(-0.025) and c30["stderr"] == pytest.approx(dc.std(ddof=1) / 2, rel=1e-2)
     assert c30["verdict"] == "unresolved" and not c30["agrees"]
     c10 = by["ROB, random starts: d = 10 mm leaves more whirl at C than d = 20 mm (amplitude d10 - d20)"]
-    assert c10["verdict"] == "holds"
+    assert c10["difference"] == pytest.approx(1.125) and c10["verdict"] == "holds"
+    assert [r["verdict"] for r in paired if "impact rate" in r["claim"]] == ["holds", "holds"]
     # a difference of the wrong sign fails
-    flipped = rp.compare(_summaries({"amplitude_B": b, "amplitude_C": c, "contact_fraction": cf[::-1]}))
-    freq = [r for r in flipped if "contact fraction" in r["claim"]]
-    assert [r["verdict"] for r in freq] == ["fails", "fails"]
+    flipped = rp.compare(_summaries({"amplitude_B": B, "amplitude_C": C, "impact_rate": RATE[::-1]}))
+    assert [r["verdict"] for r in flipped if "impact rate" in r["claim"]] == ["fails", "fails"]
     table = rp.markdown_table(rows)
-    assert "trend holds" in table and "not resolved (within 2 standard errors)" in table
-    assert "| -0.025 ± 0.21 mm (4 starts) | not resolved" in table
+    assert "| +1.83 ± 0.17 mm (3 starts) | trend holds |" in table
+    assert "| -0.025 ± 0.21 mm (4 starts) | not resolved (the 95 % interval contains 0) |" in table
+    assert json.loads(json.dumps(rows)) == rows
+
+
+def test_paired_claim_without_starts_or_value():
+    """No start that succeeded at both clearances: no number (JSON null), not resolved. A claim
+    on a clearance the ensemble lacks is an error, not a silent skip."""
+    nan = [[np.nan] * 4] * 3
+    rows = rp.compare(_summaries({"amplitude_B": nan, "amplitude_C": C, "impact_rate": RATE}))
+    r = rows[0]
+    assert r["starts"] == 0 and r["difference"] is None and r["stderr"] is None and r["verdict"] == "unresolved"
+    assert "(0 starts) | not resolved" in rp.markdown_table(rows)
+    json.dumps(rows, allow_nan=False)
+    short = {"rob-clearance": {"axis": "impactors.clearance", "values": [0.01, 0.02], "members": {
+        "amplitude_B": B[:2], "amplitude_C": C[:2], "impact_rate": RATE[:2]}}}
+    with pytest.raises(ValueError, match="no impactors.clearance = 0.03"):
+        rp.compare(short)
+
+
+def test_ensemble_needs_two_starts_and_its_own_key(tmp_path):
+    with pytest.raises(ValueError, match="at least 2"):
+        Ensemble("e", "rob", (), "impactors.clearance", (0.01,), "one start", quick_members=1)
+    runs = [Run("same", "rob", (), "a run")]
+    ens = [Ensemble("same", "rob", (), "impactors.clearance", (0.01,), "an ensemble")]
+    with pytest.raises(ValueError, match="keys must differ"):
+        rp.reproduce(tmp_path, quick=True, progress=False, runs=runs, ensembles=ens)
+    assert not any(tmp_path.iterdir())
 
 
 def test_ensemble_summary_from_a_sweep_dataset():
@@ -63,6 +94,7 @@ def test_ensemble_summary_from_a_sweep_dataset():
     rng = np.random.default_rng(0)
     m = {name: rng.uniform(0.005, 0.02, 6) for name in ("amplitude_B", "amplitude_C", "rms_C")}
     m["contact_fraction"] = rng.uniform(0.0, 0.2, 6)
+    m["impact_rate"] = rng.uniform(0.0, 10.0, 6)
     m["steps"] = np.full(6, 1000)
     m["result"] = np.zeros(6, dtype=int)
     ds = _dataset([axis], 3, m, {})
@@ -71,16 +103,20 @@ def test_ensemble_summary_from_a_sweep_dataset():
     assert s["n_ok"] == [3, 3]
     np.testing.assert_allclose(s["members"]["amplitude_C"], 1e3 * m["amplitude_C"].reshape(2, 3))
     np.testing.assert_allclose(s["members"]["contact_fraction"], m["contact_fraction"].reshape(2, 3))
+    np.testing.assert_allclose(s["members"]["impact_rate"], m["impact_rate"].reshape(2, 3))
     np.testing.assert_allclose(s["mean"]["rms_C"], 1e3 * m["rms_C"].reshape(2, 3).mean(-1))
     assert "steps" not in s["members"]
     json.dumps(s)  # JSON-ready
 
 
 def test_random_start_runs_share_the_ensembles_first_start():
-    """The figure's random-start runs start where every ensemble's first member starts."""
-    for n in {e.members for e in ENSEMBLES} | {e.quick_members for e in ENSEMBLES}:
-        np.testing.assert_array_equal(np.asarray(ensemble_keys(rp.ENSEMBLE_SEED, n)[0]),
-                                      np.asarray(rp.first_start_key()))
+    """A run that names an ensemble starts where that ensemble's first member starts."""
+    for e in ENSEMBLES:
+        for quick in (False, True):
+            n = e.quick_members if quick else e.members
+            np.testing.assert_array_equal(np.asarray(ensemble_keys(rp.ENSEMBLE_SEED, n)[0]),
+                                          np.asarray(rp.first_start_key(e, quick)))
+    assert {r.ensemble for r in RUNS if r.ensemble} <= {e.key for e in ENSEMBLES}
 
 
 @pytest.mark.slow
@@ -88,7 +124,7 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     """`reproduce --quick` on a reduced model: a random-start run, a two-start ensemble, every
     output file, and rows for the claims whose runs were made."""
     small = ("simulation.lateral_modes=6", "simulation.torsional_modes=2")
-    runs = [Run("rob-d20r", "rob", (EVEN, "impactors.clearance=0.02", *small), "d = 20 mm", random_start=True)]
+    runs = [Run("rob-d20r", "rob", (EVEN, "impactors.clearance=0.02", *small), "d = 20 mm", ensemble="rob-clearance")]
     ens = [Ensemble("rob-clearance", "rob", (EVEN, *small), "impactors.clearance", (0.01, 0.02, 0.03), "clearance",
                     quick_members=2)]
     rows = rp.reproduce(tmp_path, quick=True, progress=False, runs=runs, ensembles=ens)
@@ -97,6 +133,7 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     summaries = json.loads((tmp_path / "summaries.json").read_text())
     assert summaries["rob-d20r"]["impacts"] > 0  # the moving start reaches the 20 mm wall
     assert np.shape(summaries["rob-clearance"]["members"]["amplitude_C"]) == (3, 2)
+    assert np.shape(summaries["rob-clearance"]["members"]["impact_rate"]) == (3, 2)
     assert json.loads((tmp_path / "comparison.json").read_text()) == rows
     assert "| claim |" in (tmp_path / "comparison.md").read_text()
     assert (tmp_path / "fig11-13_rob_clearance.png").exists()

@@ -298,10 +298,10 @@ def test_impactors_reduce_whirl_at_critical_speed(case_name, point, extra):
     assert amp[True] < 0.95 * amp[False]  # measured: B -7 %, C -10 %, D -39 % (8 s)
 
 
-def test_contact_fraction_counts_window_samples_in_contact():
+def test_contact_fraction_and_impact_rate_count_the_window_only():
     """The contact fraction is the share of (sample, impactor) pairs in contact over the final
-    window only; with no impactors it is 0."""
-    from drilljax.metrics import contact_fraction
+    window, the impact rate its contact onsets per impactor and second; both 0 with no impactors."""
+    from drilljax.metrics import contact_fraction, impact_rate
     from drilljax.simulate import Result
 
     case = drilljax.load_case("rob", ["simulation.window=0.5"])
@@ -312,5 +312,7 @@ def test_contact_fraction_counts_window_samples_in_contact():
     contact[[6, 8, 10], 0] = 1.0  # the first touches at 3 of the 6 samples
     res = Result(ts=ts, outputs={"contact": jnp.asarray(contact)}, final=None, steps=0, result=0, nodes=())
     assert float(contact_fraction(case, res)) == pytest.approx((3 + 6) / 12)
+    # onsets at t = 0.6, 0.8, 1.0 (first impactor) and none for the rider: 3 per 2 impactors x 0.5 s
+    assert float(impact_rate(case, res)) == pytest.approx(3 / (2 * 0.5))
     none = Result(ts=ts, outputs={"contact": jnp.zeros((11, 0))}, final=None, steps=0, result=0, nodes=())
-    assert float(contact_fraction(case, none)) == 0.0
+    assert float(contact_fraction(case, none)) == 0.0 and float(impact_rate(case, none)) == 0.0

@@ -53,6 +53,7 @@ def test_stable_fixed_point_is_where_a_long_transient_goes(riding, metrics_fn):
     for p in ("D",):
         transient = float(metrics.amplitude(case, r, p))
         assert transient == pytest.approx(float(m[f"amplitude_{p}"]), rel=0.01)
+    assert float(metrics.contact_fraction(case, r)) == float(m["contact_fraction"]) == 1.0
 
 
 def test_unstable_and_unreached_fixed_points_are_flagged(metrics_fn):
@@ -100,6 +101,9 @@ def test_steady_metrics_vmap_equals_loop(riding, metrics_fn):
         one = metrics_fn(dj.replace(riding, "impactors.clearance", c))
         assert float(batch["amplitude_D"][i]) == pytest.approx(float(one["amplitude_D"]), rel=1e-9)
         assert bool(batch["stable"][i]) == bool(one["stable"])
+    # every impactor rides its wall for good: always in contact, no onsets
+    np.testing.assert_array_equal(np.asarray(batch["contact_fraction"]), 1.0)
+    np.testing.assert_array_equal(np.asarray(batch["impact_rate"]), 0.0)
 
 
 def test_fixed_point_without_impactors_is_the_linear_orbit():

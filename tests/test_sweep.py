@@ -104,12 +104,14 @@ def test_dataset_layout(reference, case):
 # stick-slip, mean and max bit speed) by ~1e-6 relative, the sampled peak of an impulsive
 # contact force by up to 145 N of 8.2 kN (1.8 %), and the near-zero minimum bit speed
 # (~3e-3 rad/s, a creep speed of the order of the smoothing width) by up to 4.6e-4 rad/s.
-# The contact fraction (101 samples x 9 impactors in the window) moved by one sample of one
-# impactor, 1/909 = 1.1e-3, in one of the four designs and starts.
+# The contact fraction (101 samples x 9 impactors in the window) and the impact rate did not
+# move (with the contact state read as delta > 0 instead, one sample of one impactor flipped in
+# one of the four designs and starts: 1/909 = 1.1e-3); one flipped sample changes the fraction
+# by 1.1e-3 and adds or removes at most one onset, 1 / (9 x 0.1 s) = 1.1 /s.
 # Batching moves them as much. So runs are compared at these bounds with about 2x margin;
 # results of one compiled batch function on the same inputs are compared exactly (resume).
 TOL = {"bit_speed_min": (1e-5, 1e-3), "contact_force_peak": (4e-2, 0.0),
-       "contact_fraction": (0.0, 2.5e-3)}  # (rtol, atol); others (1e-5, 1e-12)
+       "contact_fraction": (0.0, 2.5e-3), "impact_rate": (0.0, 1.2)}  # (rtol, atol); others (1e-5, 1e-12)
 STEPS_RTOL = 0.12
 
 
