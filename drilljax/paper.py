@@ -168,6 +168,12 @@ CLAIMS = [
     Claim("Kxy = 7 kN/m with dampers: amplitude at D", 12.0, _amp("kxy", "D"), "mm"),
 ]
 
+# Impactor figures: (file stem, title, [(run key, legend)], point); `drilljax.plots.impactor_orbits`
+IMPACTOR_FIGURES = [
+    ("fig12-13_rob_impactor", "ROB: impactor at C relative to the collar, one random start",
+     [("rob-d10r", "d = 10 mm"), ("rob-d20r", "d = 20 mm"), ("rob-d30r", "d = 30 mm")], "C"),
+]
+
 # Figure groups: (file stem, title, [(run key, legend)], point, show bit speed)
 FIGURES = [
     ("fig07-09_rob_B", "ROB: displacement and velocity at B", [("rob-none", "no impactors"), ("rob-286", "286 kg"),

@@ -112,3 +112,36 @@ def simulation_overview(case, result, path) -> None:
             a.legend(fontsize=7, loc="upper right")
     fig.suptitle(f"{case.name}: {float(case.operation.rpm):g} rpm")
     save(fig, path)
+
+
+def impactor_orbits(runs: list[tuple], point: str, title: str, path) -> None:
+    """Per run ``(case, result, label)``: the orbit of the impactor at a named collar point
+    relative to its housing, with the clearance circle, and its collision state (1 in
+    contact, 0 not) over the final window, like the paper's Figs 12-13."""
+    from .assembly import collar_stations
+
+    fig, ax = plt.subplots(2, len(runs), figsize=(4 * len(runs), 7), squeeze=False)
+    for j, (case, res, label) in enumerate(runs):
+        stations = collar_stations(case).tolist()
+        if case.node(point) not in stations:
+            raise ValueError(f"no impactor at point {point} (node {case.node(point)})")
+        i = stations.index(case.node(point))
+        t = np.asarray(res.ts)
+        w = t >= t[-1] - float(case.simulation.window)
+        rel = np.asarray(res.outputs["impactor_rel"])[w, i] * 1e3
+        c = 1e3 * float(case.impactors.clearance)
+        th = np.linspace(0.0, 2 * np.pi, 200)
+        ax[0, j].plot(c * np.cos(th), c * np.sin(th), "k--", lw=0.6)
+        ax[0, j].plot(rel[:, 0], rel[:, 1], lw=0.4)
+        ax[0, j].set_aspect("equal")
+        ax[0, j].set_xlabel(f"y of impactor - collar at {point} (mm)")
+        ax[0, j].set_ylabel("z (mm)")
+        ax[0, j].set_title(label, fontsize=9)
+        ax[1, j].step(t[w], np.asarray(res.outputs["contact"])[w, i], where="post", lw=0.5)
+        ax[1, j].set_ylim(-0.1, 1.1)
+        ax[1, j].set_xlabel("time (s)")
+        ax[1, j].set_ylabel("collision state")
+        for a in ax[:, j]:
+            a.grid(alpha=0.3)
+    fig.suptitle(title)
+    save(fig, path)

@@ -29,7 +29,7 @@ from .casefile import build, load_case_dict
 from .dynamics import build_vector_field
 from .ensemble import DEFAULT_SPREAD, ensemble_keys, random_initial_state
 from .metrics import point_rows, summary
-from .paper import CLAIMS, ENSEMBLE_SEED, ENSEMBLES, FIGURES, RUNS, Ensemble, Run
+from .paper import CLAIMS, ENSEMBLE_SEED, ENSEMBLES, FIGURES, IMPACTOR_FIGURES, RUNS, Ensemble, Run
 from .results import write_atomic
 from .simulate import check, simulate
 
@@ -164,7 +164,7 @@ def markdown_table(rows: list[dict]) -> str:
 def figures(results: dict, out: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
-    from .plots import save
+    from .plots import impactor_orbits, save
 
     paths = []
     for stem, title, members, point, bit in FIGURES:
@@ -198,6 +198,12 @@ def figures(results: dict, out: Path) -> list[Path]:
         path = out / f"{stem}.png"
         save(fig, path)
         paths.append(path)
+    for stem, title, members, point in IMPACTOR_FIGURES:
+        members = [(*results[k], lab) for k, lab in members if k in results]
+        if members:
+            path = out / f"{stem}.png"
+            impactor_orbits(members, point, title, path)
+            paths.append(path)
     return paths
 
 

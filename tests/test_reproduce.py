@@ -136,4 +136,4 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     assert np.shape(summaries["rob-clearance"]["members"]["impact_rate"]) == (3, 2)
     assert json.loads((tmp_path / "comparison.json").read_text()) == rows
     assert "| claim |" in (tmp_path / "comparison.md").read_text()
-    assert (tmp_path / "fig11-13_rob_clearance.png").exists()
+    assert (tmp_path / "fig11-13_rob_clearance.png").exists() and (tmp_path / "fig12-13_rob_impactor.png").exists()
