@@ -18,18 +18,13 @@ import numpy as np
 from jax.flatten_util import ravel_pytree
 
 from .case import Case
-from .dynamics import build_vector_field
-from .ensemble import DEFAULT_SPREAD, random_initial_state
+from .ensemble import DEFAULT_SPREAD, case_start
 from .estimate import GradientEstimate
 from .objectives import Objective
 from .simulate import result_message, simulate
 
 GUARD_CHANNELS = ("lateral", "bit_speed", "damper_speed", "impactor_rel")
 DEFAULT_GROWTH_THRESHOLD = 1e3
-
-
-def _start(case: Case, key, spread: float):
-    return None if key is None else random_initial_state(build_vector_field(case), key, case.simulation.start, spread)
 
 
 def _tangent_norms(primal: dict, tangent: dict):
@@ -52,12 +47,12 @@ def _tangent_norms(primal: dict, tangent: dict):
 def _ad_fns(case_fn: Callable, objective: Objective, duration, spread: float):
     def value(params, key):
         case = case_fn(params)
-        r = simulate(case, duration, y0=_start(case, key, spread), window_only=True)
+        r = simulate(case, duration, y0=case_start(case, key, spread), window_only=True)
         return objective(case, r), (r.ok, r.result)
 
     def trajectory(params, key):
         case = case_fn(params)
-        r = simulate(case, duration, y0=_start(case, key, spread), adjoint=diffrax.ForwardMode())
+        r = simulate(case, duration, y0=case_start(case, key, spread), adjoint=diffrax.ForwardMode())
         return {c: r.outputs[c] for c in GUARD_CHANNELS}, (objective(case, r), r.ok, r.result, r.ts)
 
     @jax.jit

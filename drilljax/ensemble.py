@@ -11,7 +11,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from .dynamics import State, VectorField, initial_state
+from .case import Case
+from .dynamics import State, VectorField, build_vector_field, initial_state
 
 DEFAULT_SPREAD = 0.9  # start anywhere in the inner 90 % of the cup
 
@@ -38,6 +39,14 @@ def random_initial_state(vf: VectorField, key, start: str = "rest", spread: floa
     f = vf.forces(0.0, y)
     return State(q=y.q, qd=y.qd, imp_pos=f.station_pos + offset, imp_vel=f.station_vel + dv,
                  imp_spin=y.imp_spin, damper_speed=y.damper_speed, dissipated=y.dissipated)
+
+
+def case_start(case: Case, key=None, spread: float = DEFAULT_SPREAD) -> State | None:
+    """The start of a run of `case`: ``None`` (the case's own start) without a PRNG `key`,
+    else the random start `random_initial_state` draws from it."""
+    if key is None:
+        return None
+    return random_initial_state(build_vector_field(case), key, case.simulation.start, spread)
 
 
 def ensemble_keys(seed: int, n: int):

@@ -62,6 +62,11 @@ def bit_speed_stats(case: Case, result: Result):
             jnp.sum(jnp.where(m, w, 0.0)) / jnp.sum(m))
 
 
+def _onsets(c):
+    """``(t - 1, ni)``: True where the sampled contact state turns from 0 to 1."""
+    return (c[1:] > 0.5) & (c[:-1] < 0.5)
+
+
 def contact_fraction(case: Case, result: Result):
     """Share of the final window's samples in which an impactor touches its wall, averaged
     over the impactors (0 with none): 1 for impactors riding the wall, small for bouncing."""
@@ -79,7 +84,7 @@ def impact_rate(case: Case, result: Result):
     if c.shape[-1] == 0:
         return jnp.zeros(())
     m = window_mask(case, result)
-    onset = (c[1:] > 0.5) & (c[:-1] < 0.5) & m[1:, None] & m[:-1, None]
+    onset = _onsets(c) & m[1:, None] & m[:-1, None]
     span = jnp.max(jnp.where(m, result.ts, -jnp.inf)) - jnp.min(jnp.where(m, result.ts, jnp.inf))
     return jnp.sum(onset) / (span * c.shape[-1])
 
@@ -89,7 +94,7 @@ def impacts(result: Result):
     c = result.outputs["contact"]
     if c.shape[-1] == 0:
         return jnp.zeros((), dtype=int)
-    return jnp.sum((c[1:] > 0.5) & (c[:-1] < 0.5))
+    return jnp.sum(_onsets(c))
 
 
 def summary(case: Case, result: Result) -> dict:

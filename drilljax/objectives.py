@@ -27,8 +27,7 @@ import jax
 import jax.numpy as jnp
 
 from .case import Case, replace
-from .dynamics import build_vector_field
-from .ensemble import DEFAULT_SPREAD, random_initial_state
+from .ensemble import DEFAULT_SPREAD, case_start
 from .metrics import (
     REPORTED_POINTS,
     amplitude,
@@ -124,10 +123,7 @@ METRIC_UNITS = {"amplitude": "m", "rms": "m", "bit_speed_min": "rad/s", "bit_spe
 def run(case: Case, key=None, *, duration: float | None = None, spread: float = DEFAULT_SPREAD) -> Result:
     """Simulate `case` saving only its final window, from the case's start or, with a
     PRNG `key`, from the random start `random_initial_state` draws from it."""
-    y0 = None
-    if key is not None:
-        y0 = random_initial_state(build_vector_field(case), key, case.simulation.start, spread)
-    return simulate(case, duration, y0=y0, window_only=True)
+    return simulate(case, duration, y0=case_start(case, key, spread), window_only=True)
 
 
 def evaluate(case: Case, obj: Objective, key=None, *, duration: float | None = None):

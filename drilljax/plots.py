@@ -119,6 +119,7 @@ def impactor_orbits(runs: list[tuple], point: str, title: str, path) -> None:
     relative to its housing, with the clearance circle, and its collision state (1 in
     contact, 0 not) over the final window, like the paper's Figs 12-13."""
     from .assembly import collar_stations
+    from .metrics import window_mask
 
     fig, ax = plt.subplots(2, len(runs), figsize=(4 * len(runs), 7), squeeze=False)
     for j, (case, res, label) in enumerate(runs):
@@ -127,7 +128,7 @@ def impactor_orbits(runs: list[tuple], point: str, title: str, path) -> None:
             raise ValueError(f"no impactor at point {point} (node {case.node(point)})")
         i = stations.index(case.node(point))
         t = np.asarray(res.ts)
-        w = t >= t[-1] - float(case.simulation.window)
+        w = np.asarray(window_mask(case, res))
         rel = np.asarray(res.outputs["impactor_rel"])[w, i] * 1e3
         c = 1e3 * float(case.impactors.clearance)
         th = np.linspace(0.0, 2 * np.pi, 200)

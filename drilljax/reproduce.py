@@ -26,8 +26,7 @@ from scipy.stats import t as student_t
 from tqdm import tqdm
 
 from .casefile import build, load_case_dict
-from .dynamics import build_vector_field
-from .ensemble import DEFAULT_SPREAD, ensemble_keys, random_initial_state
+from .ensemble import case_start, ensemble_keys
 from .metrics import point_rows, summary
 from .paper import CLAIMS, ENSEMBLE_SEED, ENSEMBLES, FIGURES, IMPACTOR_FIGURES, RUNS, Ensemble, Run
 from .results import write_atomic
@@ -63,11 +62,8 @@ def run_all(runs=RUNS, quick: bool = False, progress: bool = True, ensembles=ENS
     for r in bar:
         bar.set_postfix_str(r.key)
         case = _case(r, quick)
-        y0 = None
-        if r.ensemble is not None:
-            y0 = random_initial_state(build_vector_field(case), first_start_key(by_key[r.ensemble], quick),
-                                      case.simulation.start, DEFAULT_SPREAD)
-        out[r.key] = (case, check(run(case, y0=y0)))
+        key = None if r.ensemble is None else first_start_key(by_key[r.ensemble], quick)
+        out[r.key] = (case, check(run(case, y0=case_start(case, key))))
     return out
 
 
