@@ -1,3 +1,5 @@
+import os
+
 import jax
 import pytest
 
@@ -14,3 +16,14 @@ def rob():
 @pytest.fixture(scope="session")
 def da():
     return drilljax.load_case("da")
+
+
+MAX_WORKERS = 4  # each worker compiles its own programs; beyond a few, compilation dominates
+
+
+def pytest_xdist_auto_num_workers(config):
+    """``-n auto`` (pyproject's addopts): one worker per CPU this process may use, at most
+    `MAX_WORKERS`. The tests are single-threaded (drilljax gives XLA's CPU pool one thread),
+    so two workers on two cores run the default suite in about two thirds of the time."""
+    return max(1, min(MAX_WORKERS, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                      else (os.cpu_count() or 1)))
