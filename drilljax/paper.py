@@ -18,6 +18,7 @@ HALF = "impactors.masses=[15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9]"
 MODE = "impactors.masses=[15.9, 15.9, 31.8, 47.7, 63.6, 47.7, 31.8, 15.9, 15.9]"
 OFF = ("impactors.enabled=false", "torsional_damper.enabled=false")
 STRIBECK = ("bit.model='stribeck'", "bit.static_torque=200.0")
+ST_MU035 = (MODE, *STRIBECK, "impactors.clearance=0.02", "torsional_damper.friction=0.35")
 
 
 @dataclass(frozen=True)
@@ -64,28 +65,41 @@ RUNS = [
     Run("rob-d30r", "rob", (EVEN, "impactors.clearance=0.03"), "ROB 119 rpm, 286 kg, d = 30 mm, random start",
         ensemble="rob-clearance"),
     Run("da-none", "da", OFF, "DA 91 rpm Coulomb, no dampers"),
-    Run("da-even", "da", (EVEN,), "DA 91 rpm Coulomb, even masses, mu_A = 0.002"),
-    Run("da-mode", "da", (MODE,), "DA 91 rpm Coulomb, mode-oriented masses"),
-    Run("da-mu035", "da", (EVEN, "torsional_damper.friction=0.35"), "DA 91 rpm Coulomb, even, mu_A = 0.35"),
+    Run("da-even", "da", (EVEN,), "DA 91 rpm Coulomb, even masses, mu_A = 0.002, random start",
+        ensemble="da-even-random"),
+    Run("da-mode", "da", (MODE,), "DA 91 rpm Coulomb, mode-oriented masses, random start", ensemble="da-mode-random"),
+    Run("da-mu035", "da", (EVEN, "torsional_damper.friction=0.35"), "DA 91 rpm Coulomb, even, mu_A = 0.35, random start",
+        ensemble="da-even-random"),
     Run("st-none", "da", OFF + STRIBECK, "DA 91 rpm Stribeck, no dampers"),
-    Run("st-mode", "da", (MODE, *STRIBECK, "impactors.clearance=0.02"), "DA Stribeck, mode-oriented, d = 20 mm"),
-    Run("st-mu035", "da", (MODE, *STRIBECK, "impactors.clearance=0.02", "torsional_damper.friction=0.35"),
-        "DA Stribeck, d = 20 mm, mu_A = 0.35"),
+    Run("st-mode", "da", (MODE, *STRIBECK, "impactors.clearance=0.02"),
+        "DA Stribeck, mode-oriented, d = 20 mm, random start", ensemble="st-mu035-random"),
+    Run("st-mu035", "da", ST_MU035, "DA Stribeck, d = 20 mm, mu_A = 0.35, random start", ensemble="st-mu035-random"),
     Run("long-c-none", "da-long", OFF + ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, no dampers", 20.0),
     Run("long-c", "da-long", ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, dampers", 20.0),
     Run("long-s-none", "da-long", OFF + (STRIBECK[0], "operation.wob=3000.0"), "1.2 km Stribeck 3 kN, no dampers", 20.0),
     Run("long-s", "da-long", (STRIBECK[0], "operation.wob=3000.0"), "1.2 km Stribeck 3 kN, dampers", 20.0),
     Run("kxy-none", "da", OFF + ("cross_coupling.kxy=7000.0", "operation.rpm=93.0"), "Kxy 7 kN/m 93 rpm, no dampers"),
     Run("kxy", "da", (MODE, "impactors.clearance=0.02", "cross_coupling.kxy=7000.0", "operation.rpm=93.0"),
-        "Kxy 7 kN/m 93 rpm, dampers, mode-oriented, d = 20 mm"),
+        "Kxy 7 kN/m 93 rpm, dampers, mode-oriented, d = 20 mm, random start", ensemble="st-mu035-random"),
 ]
 
 
-# The paper's clearance comparison (Figs 11-13) needs impactors that are already moving: from
-# the case's concentric start the collar's orbit (< 20 mm) never reaches a 20 or 30 mm wall.
+# Runs whose collar orbit the paper shows inside the clearance at every impactor station need
+# impactors that are already moving: an impactor at rest in the middle of its cup is never
+# reached by such an orbit, yet the paper's impactors suppress it. So the clearance comparison
+# (Figs 11-13, orbits below 20 mm), the DA runs with impactors (Figs 15-19: 7 and 4 mm at
+# d = 10 mm) and the Kxy run (Fig. 22: 12 mm at d = 20 mm) start from random impactor states;
+# the ensembles below measure how much the result depends on which.
 ENSEMBLES = [
     Ensemble("rob-clearance", "rob", (EVEN,), "impactors.clearance", (0.01, 0.02, 0.03),
              "ROB 119 rpm, 286 kg, d = 10 / 20 / 30 mm, random impactor starts"),
+    Ensemble("da-even-random", "da", (EVEN,), "impactors.clearance", (0.01,),
+             "DA 91 rpm Coulomb, even masses, d = 10 mm, random impactor starts", members=6, quick_members=2),
+    Ensemble("da-mode-random", "da", (MODE,), "impactors.clearance", (0.01,),
+             "DA 91 rpm Coulomb, mode-oriented masses, d = 10 mm, random impactor starts", members=6, quick_members=2),
+    Ensemble("st-mu035-random", "da", ST_MU035, "impactors.clearance", (0.02,),
+             "DA 91 rpm Stribeck, mode-oriented, d = 20 mm, mu_A = 0.35, random impactor starts",
+             members=6, quick_members=2),
 ]
 
 
@@ -122,6 +136,27 @@ def _paired(key, metric, larger, smaller):
     return measure
 
 
+def _paired_between(larger, smaller, metric):
+    """The per-start difference ``metric(larger) - metric(smaller)`` between two one-value
+    ensembles run from the same starts: ``(mean, standard error, starts)``."""
+
+    def measure(s):
+        x = [np.asarray(s[k]["members"][metric], dtype=float) for k in (larger, smaller)]
+        if any(a.shape[0] != 1 for a in x) or x[0].shape != x[1].shape:
+            raise ValueError(f"{larger!r} and {smaller!r} must be one-value ensembles of the same starts")
+        d = (x[0] - x[1])[0]
+        d = d[np.isfinite(d)]
+        se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else float("nan")
+        return float(d.mean()) if d.size else float("nan"), se, int(d.size)
+
+    return measure
+
+
+def _mean(key, metric):
+    """The ensemble mean of `metric` at the only value of one-value ensemble `key`."""
+    return lambda s: s[key]["mean"][metric][0]
+
+
 def _amp(key, p):
     return lambda s: s[key]["amplitude_mm"][p]
 
@@ -148,17 +183,21 @@ CLAIMS = [
     Claim("ROB, random starts: impacts more frequent at d = 10 mm than at 20 mm (impact rate d10 - d20)",
           "yes", _paired("rob-clearance", "impact_rate", 0.01, 0.02), "1/s", kind="paired"),
     Claim("DA amplitude at D, no dampers", 14.0, _amp("da-none", "D"), "mm"),
-    Claim("DA amplitude at D, even masses", 7.0, _amp("da-even", "D"), "mm"),
-    Claim("DA amplitude at D, mode-oriented masses", 4.0, _amp("da-mode", "D"), "mm"),
+    Claim("DA amplitude at D, even masses (mean of random impactor starts)", 7.0,
+          _mean("da-even-random", "amplitude_D"), "mm"),
+    Claim("DA amplitude at D, mode-oriented masses (mean of random impactor starts)", 4.0,
+          _mean("da-mode-random", "amplitude_D"), "mm"),
+    Claim("DA, random starts: mode-oriented masses suppress more than even (amplitude at D, even - mode)", "yes",
+          _paired_between("da-even-random", "da-mode-random", "amplitude_D"), "mm", kind="paired"),
     Claim("DA Coulomb, no dampers: peak bit speed / top-drive speed", 2.0,
           lambda s: s["da-none"]["bit_rpm"]["max"] / 91.0, ""),
     Claim("DA Coulomb, no dampers: stick-slip", "yes", lambda s: s["da-none"]["stick_slip"], kind="trend"),
     Claim("DA Coulomb with torsional damper (mu_A = 0.002): no stick-slip", "yes",
           lambda s: not s["da-even"]["stick_slip"], kind="trend"),
-    Claim("DA Stribeck, mu_A = 0.35, lambda = 0.02: limit-cycle minimum", 77.0,
-          lambda s: s["st-mu035"]["bit_rpm"]["min"], "rpm"),
-    Claim("DA Stribeck, mu_A = 0.35, lambda = 0.02: limit-cycle maximum", 105.0,
-          lambda s: s["st-mu035"]["bit_rpm"]["max"], "rpm"),
+    Claim("DA Stribeck, mu_A = 0.35, lambda = 0.02: limit-cycle minimum (mean of random impactor starts)", 77.0,
+          _mean("st-mu035-random", "bit_rpm_min"), "rpm"),
+    Claim("DA Stribeck, mu_A = 0.35, lambda = 0.02: limit-cycle maximum (mean of random impactor starts)", 105.0,
+          _mean("st-mu035-random", "bit_rpm_max"), "rpm"),
     Claim("DA Stribeck with damper (mu_A = 0.002): no stick-slip", "yes",
           lambda s: not s["st-mode"]["stick_slip"], kind="trend"),
     Claim("1.2 km, Coulomb 30 kN: stick-slip without dampers", "yes", lambda s: s["long-c-none"]["stick_slip"], kind="trend"),

@@ -69,21 +69,23 @@ def run_all(runs=RUNS, quick: bool = False, progress: bool = True, ensembles=ENS
 
 def ensemble_summary(ds) -> dict:
     """JSON-ready summary of an ensemble dataset: the axis values, the members' metrics
-    per value (amplitudes and RMS in mm, impact rate in 1/s, contact fraction), their means
-    and standard errors."""
+    per value (amplitudes and RMS in mm, bit speed min / max / mean in rpm as ``bit_rpm_*``,
+    impact rate in 1/s, contact fraction), their means and standard errors."""
     axis = next(k for k in ds.coords if k != "ensemble")
     names = [v for v in ds.data_vars if v.startswith(("amplitude_", "rms_")) and not v.endswith(("_mean", "_stderr"))]
     names += ["impact_rate", "contact_fraction"]
+    rpm = {f"bit_rpm_{s}": f"bit_speed_{s}" for s in ("min", "max", "mean") if f"bit_speed_{s}" in ds.data_vars}
 
     def listed(v, name):
-        scale = 1e3 if name.startswith(("amplitude_", "rms_")) else 1.0
+        scale = 1e3 if name.startswith(("amplitude_", "rms_")) else 30.0 / np.pi if name.startswith("bit_") else 1.0
         return (np.asarray(ds[v].values, dtype=float) * scale).tolist()
 
+    members = {n: listed(n, n) for n in names} | {r: listed(v, v) for r, v in rpm.items()}
+    mean = {n: listed(f"{n}_mean", n) for n in names} | {r: listed(f"{v}_mean", v) for r, v in rpm.items()}
+    stderr = {n: listed(f"{n}_stderr", n) for n in names} | {r: listed(f"{v}_stderr", v) for r, v in rpm.items()}
     return dict(axis=axis, values=np.asarray(ds[axis].values, dtype=float).tolist(),
                 starts=int(ds.sizes["ensemble"]), n_ok=np.asarray(ds["n_ok"].values).tolist(),
-                members={n: listed(n, n) for n in names},
-                mean={n: listed(f"{n}_mean", n) for n in names},
-                stderr={n: listed(f"{n}_stderr", n) for n in names})
+                members=members, mean=mean, stderr=stderr)
 
 
 def run_ensembles(ensembles=ENSEMBLES, quick: bool = False, progress: bool = True) -> dict:

@@ -22,6 +22,7 @@ def test_verdict_is_a_t_interval_on_the_mean():
 
 
 VALUES = [0.01, 0.02, 0.03]
+ROB_PAIRED = {c.text for c in CLAIMS if c.kind == "paired" and c.text.startswith("ROB")}
 
 
 def _summaries(members: dict) -> dict:
@@ -38,8 +39,8 @@ def test_paired_claims_are_per_start_differences():
     difference between two clearances, skipping starts that failed (NaN) at either."""
     rows = rp.compare(_summaries({"amplitude_B": B, "amplitude_C": C, "impact_rate": RATE}))
     paired = [r for r in rows if "verdict" in r]
-    assert len(paired) == sum(cl.kind == "paired" for cl in CLAIMS) == 5
-    assert len(rows) == 5  # claims on runs that are missing are left out
+    assert len(paired) == len(ROB_PAIRED) == 5
+    assert len(rows) == 5  # claims on runs and ensembles that are missing are left out
     by = {r["claim"]: r for r in paired}
     b30 = by["ROB, random starts: d = 20 mm suppresses more than d = 30 mm at B (amplitude d30 - d20)"]
     d = np.array(B[2][:3]) - np.array(B[1][:3])  # the fourth start failed at d = 20 mm
@@ -61,6 +62,25 @@ def test_paired_claims_are_per_start_differences():
     assert "| +1.83 ± 0.17 mm (3 starts) | trend holds |" in table
     assert "| -0.025 ± 0.21 mm (4 starts) | not resolved (the 95 % interval contains 0) |" in table
     assert json.loads(json.dumps(rows)) == rows
+
+
+def test_claims_on_one_value_ensembles():
+    """The DA magnitudes are ensemble means; even against mode-oriented masses is a per-start
+    difference between two one-value ensembles of the same starts."""
+    even, mode = [[5.0, 5.1, 4.9, np.nan]], [[3.2, 3.4, 3.1, 3.3]]
+    s = {"da-even-random": {"members": {"amplitude_D": even}, "mean": {"amplitude_D": [5.0]}},
+         "da-mode-random": {"members": {"amplitude_D": mode}, "mean": {"amplitude_D": [3.25]}}}
+    rows = {r["claim"]: r for r in rp.compare(s)}
+    even_row = rows["DA amplitude at D, even masses (mean of random impactor starts)"]
+    assert even_row["deviation"] == pytest.approx(5 / 7 - 1, abs=1e-3)
+    assert rows["DA amplitude at D, mode-oriented masses (mean of random impactor starts)"]["drilljax"] == 3.25
+    d = np.array([1.8, 1.7, 1.8])  # the fourth start failed with even masses
+    r = rows["DA, random starts: mode-oriented masses suppress more than even (amplitude at D, even - mode)"]
+    assert r["starts"] == 3 and r["difference"] == pytest.approx(d.mean(), rel=1e-3)
+    assert r["stderr"] == pytest.approx(d.std(ddof=1) / np.sqrt(3), rel=1e-2) and r["verdict"] == "holds"
+    s["da-mode-random"]["members"]["amplitude_D"] = [[3.2, 3.4, 3.1]]
+    with pytest.raises(ValueError, match="one-value ensembles of the same starts"):
+        rp.compare(s)
 
 
 def test_paired_claim_without_starts_or_value():
@@ -94,6 +114,7 @@ def test_ensemble_summary_from_a_sweep_dataset():
     rng = np.random.default_rng(0)
     m = {name: rng.uniform(0.005, 0.02, 6) for name in ("amplitude_B", "amplitude_C", "rms_C")}
     m["contact_fraction"] = rng.uniform(0.0, 0.2, 6)
+    m["bit_speed_min"] = rng.uniform(7.0, 9.0, 6)
     m["impact_rate"] = rng.uniform(0.0, 10.0, 6)
     m["steps"] = np.full(6, 1000)
     m["result"] = np.zeros(6, dtype=int)
@@ -105,6 +126,9 @@ def test_ensemble_summary_from_a_sweep_dataset():
     np.testing.assert_allclose(s["members"]["contact_fraction"], m["contact_fraction"].reshape(2, 3))
     np.testing.assert_allclose(s["members"]["impact_rate"], m["impact_rate"].reshape(2, 3))
     np.testing.assert_allclose(s["mean"]["rms_C"], 1e3 * m["rms_C"].reshape(2, 3).mean(-1))
+    np.testing.assert_allclose(s["members"]["bit_rpm_min"], 30 / np.pi * m["bit_speed_min"].reshape(2, 3))
+    np.testing.assert_allclose(s["stderr"]["bit_rpm_min"],
+                               30 / np.pi * m["bit_speed_min"].reshape(2, 3).std(-1, ddof=1) / np.sqrt(3))
     assert "steps" not in s["members"]
     json.dumps(s)  # JSON-ready
 
@@ -128,7 +152,7 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     ens = [Ensemble("rob-clearance", "rob", (EVEN, *small), "impactors.clearance", (0.01, 0.02, 0.03), "clearance",
                     quick_members=2)]
     rows = rp.reproduce(tmp_path, quick=True, progress=False, runs=runs, ensembles=ens)
-    assert {r["claim"] for r in rows} == {c.text for c in CLAIMS if c.kind == "paired"}
+    assert {r["claim"] for r in rows} == ROB_PAIRED
     assert all(r["starts"] == 2 and np.isfinite(r["difference"]) for r in rows)
     summaries = json.loads((tmp_path / "summaries.json").read_text())
     assert summaries["rob-d20r"]["impacts"] > 0  # the moving start reaches the 20 mm wall
