@@ -133,6 +133,9 @@ def compare(summaries: dict) -> list[dict]:
             v = verdict(mean, se, n)
             rows.append(dict(claim=c.text, paper=c.paper, difference=_sig(mean), stderr=_sig(se),
                              starts=n, unit=c.unit, verdict=v, agrees=v == "holds"))
+        elif not np.isfinite(value):  # an ensemble whose every start failed
+            rows.append(dict(claim=c.text, paper=c.paper, drilljax=None, unit=c.unit, deviation=None,
+                             within_25_percent=False))
         else:
             rel = float(value) / float(c.paper) - 1.0
             rows.append(dict(claim=c.text, paper=c.paper, drilljax=round(float(value), 3), unit=c.unit,
@@ -153,6 +156,8 @@ def markdown_table(rows: list[dict]) -> str:
         elif "agrees" in r:
             agree = "trend holds" if r["agrees"] else "trend FAILS"
             lines.append(f"| {r['claim']} | {r['paper']} | {r['drilljax']} | {agree} |")
+        elif r["drilljax"] is None:
+            lines.append(f"| {r['claim']} | {r['paper']} {r['unit']} | no value | every start failed |")
         else:
             dev = f"{100 * r['deviation']:+.0f} %" + ("" if r["within_25_percent"] else " (outside 25 %)")
             lines.append(f"| {r['claim']} | {r['paper']} {r['unit']} | {r['drilljax']:.3g} {r['unit']} | {dev} |")

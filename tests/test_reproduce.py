@@ -70,7 +70,10 @@ def test_claims_on_one_value_ensembles():
     even, mode = [[5.0, 5.1, 4.9, np.nan]], [[3.2, 3.4, 3.1, 3.3]]
     s = {"da-even-random": {"members": {"amplitude_D": even}, "mean": {"amplitude_D": [5.0]}},
          "da-mode-random": {"members": {"amplitude_D": mode}, "mean": {"amplitude_D": [3.25]}}}
-    rows = {r["claim"]: r for r in rp.compare(s)}
+    def rows_of(s):
+        return {r["claim"]: r for r in rp.compare(s)}
+
+    rows = rows_of(s)
     even_row = rows["DA amplitude at D, even masses (mean of random impactor starts)"]
     assert even_row["deviation"] == pytest.approx(5 / 7 - 1, abs=1e-3)
     assert rows["DA amplitude at D, mode-oriented masses (mean of random impactor starts)"]["drilljax"] == 3.25
@@ -78,6 +81,11 @@ def test_claims_on_one_value_ensembles():
     r = rows["DA, random starts: mode-oriented masses suppress more than even (amplitude at D, even - mode)"]
     assert r["starts"] == 3 and r["difference"] == pytest.approx(d.mean(), rel=1e-3)
     assert r["stderr"] == pytest.approx(d.std(ddof=1) / np.sqrt(3), rel=1e-2) and r["verdict"] == "holds"
+    s["da-even-random"]["mean"]["amplitude_D"] = [float("nan")]  # every start failed
+    failed = rows_of(s)["DA amplitude at D, even masses (mean of random impactor starts)"]
+    assert failed["drilljax"] is None and failed["deviation"] is None and not failed["within_25_percent"]
+    assert "| no value | every start failed |" in rp.markdown_table(list(rows_of(s).values()))
+    json.dumps(list(rows_of(s).values()), allow_nan=False)
     s["da-mode-random"]["members"]["amplitude_D"] = [[3.2, 3.4, 3.1]]
     with pytest.raises(ValueError, match="one-value ensembles of the same starts"):
         rp.compare(s)
