@@ -17,25 +17,36 @@ from .dynamics import State, VectorField, build_vector_field, initial_state
 DEFAULT_SPREAD = 0.9  # start anywhere in the inner 90 % of the cup
 
 
+def random_offsets(key, n_imp: int, clearance, spin, spread: float = DEFAULT_SPREAD):
+    """``(offset, velocity)``, each ``(n_imp, 2)``: where `random_initial_state` puts each
+    impactor relative to its collar station (m) and how fast it moves relative to it (m/s).
+
+    The centre is drawn uniformly from the disc of radius ``spread * clearance``, the
+    velocity uniformly in direction and with a speed of up to ``spread * clearance * spin``
+    (square-root distributed, uniform over the disc of speeds).
+    """
+    k_r, k_a, k_v, k_b = jax.random.split(key, 4)
+    radius = spread * clearance * jnp.sqrt(jax.random.uniform(k_r, (n_imp,)))
+    angle = 2 * jnp.pi * jax.random.uniform(k_a, (n_imp,))
+    offset = radius[:, None] * jnp.stack([jnp.cos(angle), jnp.sin(angle)], -1)
+    speed = spread * clearance * spin * jnp.sqrt(jax.random.uniform(k_v, (n_imp,)))
+    heading = 2 * jnp.pi * jax.random.uniform(k_b, (n_imp,))
+    return offset, speed[:, None] * jnp.stack([jnp.cos(heading), jnp.sin(heading)], -1)
+
+
 def random_initial_state(vf: VectorField, key, start: str = "rest", spread: float = DEFAULT_SPREAD) -> State:
     """The case's starting state with every impactor moved to a random point of its cup.
 
     Each impactor's centre is drawn uniformly from the disc of radius
     ``spread * clearance`` around its collar station (so it starts out of contact)
     and given a random lateral velocity relative to the collar of up to
-    ``spread * clearance * spin``. With no impactors this is `initial_state`.
+    ``spread * clearance * spin`` (`random_offsets`). With no impactors this is `initial_state`.
     """
     y = initial_state(vf, start)
     ni = vf.n_imp
     if ni == 0:
         return y
-    k_r, k_a, k_v, k_b = jax.random.split(key, 4)
-    radius = spread * vf.clearance * jnp.sqrt(jax.random.uniform(k_r, (ni,)))
-    angle = 2 * jnp.pi * jax.random.uniform(k_a, (ni,))
-    offset = radius[:, None] * jnp.stack([jnp.cos(angle), jnp.sin(angle)], -1)
-    speed = spread * vf.clearance * vf.spin * jnp.sqrt(jax.random.uniform(k_v, (ni,)))
-    heading = 2 * jnp.pi * jax.random.uniform(k_b, (ni,))
-    dv = speed[:, None] * jnp.stack([jnp.cos(heading), jnp.sin(heading)], -1)
+    offset, dv = random_offsets(key, ni, vf.clearance, vf.spin, spread)
     f = vf.forces(0.0, y)
     return State(q=y.q, qd=y.qd, imp_pos=f.station_pos + offset, imp_vel=f.station_vel + dv,
                  imp_spin=y.imp_spin, damper_speed=y.damper_speed, dissipated=y.dissipated)

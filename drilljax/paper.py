@@ -28,7 +28,10 @@ class Run:
     overrides: tuple[str, ...]
     label: str
     duration: float = 10.0
-    ensemble: str | None = None  # key of an `Ensemble`: start from its first random start
+    # Key of an `Ensemble`: start from a random start drawn with that ensemble's first PRNG key
+    # for this run's own case. Where the run's case has the ensemble's clearance, spin and
+    # impactor count, that is the ensemble's first start (tests/test_reproduce.py).
+    ensemble: str | None = None
 
 
 @dataclass(frozen=True)
@@ -89,7 +92,8 @@ RUNS = [
 # reached by such an orbit, yet the paper's impactors suppress it. So the clearance comparison
 # (Figs 11-13, orbits below 20 mm), the DA runs with impactors (Figs 15-19: 7 and 4 mm at
 # d = 10 mm) and the Kxy run (Fig. 22: 12 mm at d = 20 mm) start from random impactor states;
-# the ensembles below measure how much the result depends on which.
+# the ensembles below measure how much the result depends on which. The Kxy run (93 rpm)
+# borrows a key only: its spin scales its impactors' start speeds, and no ensemble runs its case.
 ENSEMBLES = [
     Ensemble("rob-clearance", "rob", (EVEN,), "impactors.clearance", (0.01, 0.02, 0.03),
              "ROB 119 rpm, 286 kg, d = 10 / 20 / 30 mm, random impactor starts"),
@@ -109,7 +113,8 @@ class Claim:
     paper: float | str
     measure: object = field(repr=False)  # summaries -> float | bool
     unit: str = ""
-    kind: str = "value"  # "value": within 25 %; "trend": a boolean the paper asserts;
+    kind: str = "value"  # "value": within 25 %; "mean": the same for an ensemble mean, measured
+    # as (mean, standard error, starts); "trend": a boolean the paper asserts;
     # "paired": a trend over an ensemble, measured as (mean, standard error, starts) of the
     # per-start difference that the paper says is positive
 
@@ -153,8 +158,9 @@ def _paired_between(larger, smaller, metric):
 
 
 def _mean(key, metric):
-    """The ensemble mean of `metric` at the only value of one-value ensemble `key`."""
-    return lambda s: s[key]["mean"][metric][0]
+    """``(mean, standard error, starts)`` of `metric` at the only value of one-value ensemble
+    `key`, over the starts that succeeded."""
+    return lambda s: (s[key]["mean"][metric][0], s[key]["stderr"][metric][0], int(s[key]["n_ok"][0]))
 
 
 def _amp(key, p):
@@ -184,9 +190,9 @@ CLAIMS = [
           "yes", _paired("rob-clearance", "impact_rate", 0.01, 0.02), "1/s", kind="paired"),
     Claim("DA amplitude at D, no dampers", 14.0, _amp("da-none", "D"), "mm"),
     Claim("DA amplitude at D, even masses (mean of random impactor starts)", 7.0,
-          _mean("da-even-random", "amplitude_D"), "mm"),
+          _mean("da-even-random", "amplitude_D"), "mm", kind="mean"),
     Claim("DA amplitude at D, mode-oriented masses (mean of random impactor starts)", 4.0,
-          _mean("da-mode-random", "amplitude_D"), "mm"),
+          _mean("da-mode-random", "amplitude_D"), "mm", kind="mean"),
     Claim("DA, random starts: mode-oriented masses suppress more than even (amplitude at D, even - mode)", "yes",
           _paired_between("da-even-random", "da-mode-random", "amplitude_D"), "mm", kind="paired"),
     Claim("DA Coulomb, no dampers: peak bit speed / top-drive speed", 2.0,
@@ -195,9 +201,9 @@ CLAIMS = [
     Claim("DA Coulomb with torsional damper (mu_A = 0.002): no stick-slip", "yes",
           lambda s: not s["da-even"]["stick_slip"], kind="trend"),
     Claim("DA Stribeck, mu_A = 0.35, lambda = 0.02: limit-cycle minimum (mean of random impactor starts)", 77.0,
-          _mean("st-mu035-random", "bit_rpm_min"), "rpm"),
+          _mean("st-mu035-random", "bit_rpm_min"), "rpm", kind="mean"),
     Claim("DA Stribeck, mu_A = 0.35, lambda = 0.02: limit-cycle maximum (mean of random impactor starts)", 105.0,
-          _mean("st-mu035-random", "bit_rpm_max"), "rpm"),
+          _mean("st-mu035-random", "bit_rpm_max"), "rpm", kind="mean"),
     Claim("DA Stribeck with damper (mu_A = 0.002): no stick-slip", "yes",
           lambda s: not s["st-mode"]["stick_slip"], kind="trend"),
     Claim("1.2 km, Coulomb 30 kN: stick-slip without dampers", "yes", lambda s: s["long-c-none"]["stick_slip"], kind="trend"),

@@ -74,7 +74,7 @@ def ensemble_summary(ds) -> dict:
     axis = next(k for k in ds.coords if k != "ensemble")
     names = [v for v in ds.data_vars if v.startswith(("amplitude_", "rms_")) and not v.endswith(("_mean", "_stderr"))]
     names += ["impact_rate", "contact_fraction"]
-    rpm = {f"bit_rpm_{s}": f"bit_speed_{s}" for s in ("min", "max", "mean") if f"bit_speed_{s}" in ds.data_vars}
+    rpm = {f"bit_rpm_{s}": f"bit_speed_{s}" for s in ("min", "max", "mean")}
 
     def listed(v, name):
         scale = 1e3 if name.startswith(("amplitude_", "rms_")) else 30.0 / np.pi if name.startswith("bit_") else 1.0
@@ -113,6 +113,17 @@ def verdict(mean: float, stderr: float, starts: int) -> str:
     return "fails" if mean + half < 0 else "unresolved"
 
 
+def json_ready(x):
+    """`x` (nested dicts, lists, numbers) with every non-finite float replaced by None (JSON null)."""
+    if isinstance(x, dict):
+        return {k: json_ready(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [json_ready(v) for v in x]
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    return x
+
+
 def _sig(x: float, digits: int = 4):
     """`x` to `digits` significant figures; None (JSON null) if not finite."""
     return float(f"{x:.{digits}g}") if np.isfinite(x) else None
@@ -133,13 +144,18 @@ def compare(summaries: dict) -> list[dict]:
             v = verdict(mean, se, n)
             rows.append(dict(claim=c.text, paper=c.paper, difference=_sig(mean), stderr=_sig(se),
                              starts=n, unit=c.unit, verdict=v, agrees=v == "holds"))
-        elif not np.isfinite(value):  # an ensemble whose every start failed
-            rows.append(dict(claim=c.text, paper=c.paper, drilljax=None, unit=c.unit, deviation=None,
-                             within_25_percent=False))
         else:
-            rel = float(value) / float(c.paper) - 1.0
-            rows.append(dict(claim=c.text, paper=c.paper, drilljax=round(float(value), 3), unit=c.unit,
-                             deviation=round(rel, 3), within_25_percent=bool(abs(rel) <= 0.25)))
+            extra = {}
+            if c.kind == "mean":
+                value, se, n = value
+                extra = dict(stderr=_sig(se), starts=n)
+            if np.isfinite(value):
+                rel = float(value) / float(c.paper) - 1.0
+                rows.append(dict(claim=c.text, paper=c.paper, drilljax=round(float(value), 3), unit=c.unit,
+                                 deviation=round(rel, 3), within_25_percent=bool(abs(rel) <= 0.25), **extra))
+            else:  # e.g. an ensemble none of whose starts succeeded
+                rows.append(dict(claim=c.text, paper=c.paper, drilljax=None, unit=c.unit, deviation=None,
+                                 within_25_percent=False, **extra))
     return rows
 
 
@@ -157,10 +173,14 @@ def markdown_table(rows: list[dict]) -> str:
             agree = "trend holds" if r["agrees"] else "trend FAILS"
             lines.append(f"| {r['claim']} | {r['paper']} | {r['drilljax']} | {agree} |")
         elif r["drilljax"] is None:
-            lines.append(f"| {r['claim']} | {r['paper']} {r['unit']} | no value | every start failed |")
+            n = f" ({r['starts']} starts)" if "starts" in r else ""
+            lines.append(f"| {r['claim']} | {r['paper']} {r['unit']} | no value{n} | not finite |")
         else:
             dev = f"{100 * r['deviation']:+.0f} %" + ("" if r["within_25_percent"] else " (outside 25 %)")
-            lines.append(f"| {r['claim']} | {r['paper']} {r['unit']} | {r['drilljax']:.3g} {r['unit']} | {dev} |")
+            se = f" ± {r['stderr']:.2g}" if r.get("stderr") is not None else ""
+            n = f" ({r['starts']} starts)" if "starts" in r else ""
+            value = f"{r['drilljax']:.3g}{se} {r['unit']}{n}"
+            lines.append(f"| {r['claim']} | {r['paper']} {r['unit']} | {value} | {dev} |")
     return "\n".join(lines) + "\n"
 
 
@@ -223,7 +243,8 @@ def reproduce(out: str | Path, quick: bool = False, progress: bool = True, runs=
     summaries.update(run_ensembles(ensembles, quick, progress))
     rows = compare(summaries)
     figures(results, out)
-    write_atomic(out / "summaries.json", lambda p: Path(p).write_text(json.dumps(summaries, indent=2)))
+    write_atomic(out / "summaries.json",
+                 lambda p: Path(p).write_text(json.dumps(json_ready(summaries), indent=2, allow_nan=False)))
     write_atomic(out / "comparison.json", lambda p: Path(p).write_text(json.dumps(rows, indent=2)))
     write_atomic(out / "comparison.md", lambda p: Path(p).write_text(markdown_table(rows)))
     if progress:

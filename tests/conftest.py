@@ -24,6 +24,10 @@ MAX_WORKERS = 4  # each worker compiles its own programs; beyond a few, compilat
 def pytest_xdist_auto_num_workers(config):
     """``-n auto`` (pyproject's addopts): one worker per CPU this process may use, at most
     `MAX_WORKERS`. The tests are single-threaded (drilljax gives XLA's CPU pool one thread),
-    so two workers on two cores run the default suite in about two thirds of the time."""
+    so two workers on two cores run the default suite in about two thirds of the time.
+    ``PYTEST_XDIST_AUTO_NUM_WORKERS`` in the environment sets the number instead (e.g. where a
+    CPU quota is smaller than the CPUs a process may use)."""
+    if os.environ.get("PYTEST_XDIST_AUTO_NUM_WORKERS"):
+        return int(os.environ["PYTEST_XDIST_AUTO_NUM_WORKERS"])
     return max(1, min(MAX_WORKERS, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
                       else (os.cpu_count() or 1)))

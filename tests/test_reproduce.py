@@ -3,11 +3,13 @@ judged on, the ensemble summary, and (slow) the whole pipeline on small runs."""
 
 import json
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from drilljax import replace
 from drilljax import reproduce as rp
-from drilljax.ensemble import ensemble_keys
+from drilljax.ensemble import ensemble_keys, random_offsets
 from drilljax.grid import Axis
 from drilljax.paper import CLAIMS, ENSEMBLES, EVEN, RUNS, Ensemble, Run
 from drilljax.sweep import _dataset
@@ -68,14 +70,18 @@ def test_claims_on_one_value_ensembles():
     """The DA magnitudes are ensemble means; even against mode-oriented masses is a per-start
     difference between two one-value ensembles of the same starts."""
     even, mode = [[5.0, 5.1, 4.9, np.nan]], [[3.2, 3.4, 3.1, 3.3]]
-    s = {"da-even-random": {"members": {"amplitude_D": even}, "mean": {"amplitude_D": [5.0]}},
-         "da-mode-random": {"members": {"amplitude_D": mode}, "mean": {"amplitude_D": [3.25]}}}
+    s = {"da-even-random": {"members": {"amplitude_D": even}, "mean": {"amplitude_D": [5.0]},
+                            "stderr": {"amplitude_D": [0.058]}, "n_ok": [3]},
+         "da-mode-random": {"members": {"amplitude_D": mode}, "mean": {"amplitude_D": [3.25]},
+                            "stderr": {"amplitude_D": [0.065]}, "n_ok": [4]}}
     def rows_of(s):
         return {r["claim"]: r for r in rp.compare(s)}
 
     rows = rows_of(s)
     even_row = rows["DA amplitude at D, even masses (mean of random impactor starts)"]
     assert even_row["deviation"] == pytest.approx(5 / 7 - 1, abs=1e-3)
+    assert even_row["stderr"] == 0.058 and even_row["starts"] == 3 and not even_row["within_25_percent"]
+    assert "| 7.0 mm | 5 ± 0.058 mm (3 starts) | -29 % (outside 25 %) |" in rp.markdown_table([even_row])
     assert rows["DA amplitude at D, mode-oriented masses (mean of random impactor starts)"]["drilljax"] == 3.25
     d = np.array([1.8, 1.7, 1.8])  # the fourth start failed with even masses
     r = rows["DA, random starts: mode-oriented masses suppress more than even (amplitude at D, even - mode)"]
@@ -84,7 +90,7 @@ def test_claims_on_one_value_ensembles():
     s["da-even-random"]["mean"]["amplitude_D"] = [float("nan")]  # every start failed
     failed = rows_of(s)["DA amplitude at D, even masses (mean of random impactor starts)"]
     assert failed["drilljax"] is None and failed["deviation"] is None and not failed["within_25_percent"]
-    assert "| no value | every start failed |" in rp.markdown_table(list(rows_of(s).values()))
+    assert "| no value (3 starts) | not finite |" in rp.markdown_table(list(rows_of(s).values()))
     json.dumps(list(rows_of(s).values()), allow_nan=False)
     s["da-mode-random"]["members"]["amplitude_D"] = [[3.2, 3.4, 3.1]]
     with pytest.raises(ValueError, match="one-value ensembles of the same starts"):
@@ -122,7 +128,8 @@ def test_ensemble_summary_from_a_sweep_dataset():
     rng = np.random.default_rng(0)
     m = {name: rng.uniform(0.005, 0.02, 6) for name in ("amplitude_B", "amplitude_C", "rms_C")}
     m["contact_fraction"] = rng.uniform(0.0, 0.2, 6)
-    m["bit_speed_min"] = rng.uniform(7.0, 9.0, 6)
+    for stat in ("min", "max", "mean"):
+        m[f"bit_speed_{stat}"] = rng.uniform(7.0, 11.0, 6)
     m["impact_rate"] = rng.uniform(0.0, 10.0, 6)
     m["steps"] = np.full(6, 1000)
     m["result"] = np.zeros(6, dtype=int)
@@ -141,14 +148,40 @@ def test_ensemble_summary_from_a_sweep_dataset():
     json.dumps(s)  # JSON-ready
 
 
+def test_summaries_are_written_without_nan():
+    """A failed member's NaN becomes JSON null in summaries.json, as in comparison.json."""
+    s = {"run": {"amplitude_mm": {"B": float("nan"), "D": 1.5}}, "ens": {"members": {"a": [[1.0, float("inf")]]}}}
+    out = rp.json_ready(s)
+    assert out == {"run": {"amplitude_mm": {"B": None, "D": 1.5}}, "ens": {"members": {"a": [[1.0, None]]}}}
+    json.dumps(out, allow_nan=False)
+
+
+def _offsets(key, case):
+    imp = case.impactors
+    return np.asarray(jnp.concatenate(random_offsets(key, imp.masses.shape[0], imp.clearance, case.spin)))
+
+
 def test_random_start_runs_share_the_ensembles_first_start():
-    """A run that names an ensemble starts where that ensemble's first member starts."""
-    for e in ENSEMBLES:
+    """A run that names an ensemble starts where that ensemble's first member starts at the
+    run's clearance: the same impactor offsets and velocities relative to the collar (they
+    depend on the key, the clearance, the spin and the impactor count). Only the Kxy run,
+    at 93 rpm, borrows a key from an ensemble run at 91 rpm."""
+    by_key = {e.key: e for e in ENSEMBLES}
+    shared = set()
+    for r in (r for r in RUNS if r.ensemble):
+        e = by_key[r.ensemble]
         for quick in (False, True):
-            n = e.quick_members if quick else e.members
-            np.testing.assert_array_equal(np.asarray(ensemble_keys(rp.ENSEMBLE_SEED, n)[0]),
-                                          np.asarray(rp.first_start_key(e, quick)))
-    assert {r.ensemble for r in RUNS if r.ensemble} <= {e.key for e in ENSEMBLES}
+            key = rp.first_start_key(e, quick)
+            np.testing.assert_array_equal(np.asarray(key), np.asarray(ensemble_keys(rp.ENSEMBLE_SEED,
+                                                                                    rp.n_members(e, quick))[0]))
+
+            run_case, ens_case = rp._case(r, quick), rp._case(e, quick)
+            same = [np.array_equal(_offsets(key, run_case), _offsets(key, replace(ens_case, e.axis, v)))
+                    for v in e.values]
+            if any(same):
+                shared.add(r.key)
+    assert shared == {r.key for r in RUNS if r.ensemble} - {"kxy"}
+    assert {"rob-d10r", "rob-d20r", "rob-d30r", "da-even", "da-mode", "st-mu035"} <= shared
 
 
 @pytest.mark.slow
