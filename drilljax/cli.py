@@ -86,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", metavar="DIR", default="drilljax-reproduce",
                    help="output folder (default drilljax-reproduce)")
     r.add_argument("--quick", action="store_true",
-                   help="short runs (3 s, 4 random starts per ensemble) for a fast check of the whole pipeline")
+                   help="short runs (3 s, 2-4 random starts per ensemble) for a fast check of the whole pipeline")
     r.add_argument("--json", action="store_true", help="print the comparison table as JSON")
     return p
 

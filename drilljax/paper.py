@@ -119,6 +119,13 @@ class Claim:
     # per-start difference that the paper says is positive
 
 
+def _difference_stats(d):
+    """``(mean, standard error, starts)`` of the per-start differences `d`, failed (NaN) starts left out."""
+    d = d[np.isfinite(d)]
+    se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else float("nan")
+    return float(d.mean()) if d.size else float("nan"), se, int(d.size)
+
+
 def _paired(key, metric, larger, smaller):
     """The per-start difference ``metric(larger) - metric(smaller)`` of ensemble `key` at two
     of its axis values, over the starts that succeeded at both: ``(mean, standard error, starts)``."""
@@ -133,10 +140,7 @@ def _paired(key, metric, larger, smaller):
                 raise ValueError(f"ensemble {key!r} has no {e['axis']} = {v} (values {e['values']})")
             return x[hit[0]]
 
-        d = at(larger) - at(smaller)
-        d = d[np.isfinite(d)]
-        se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else float("nan")
-        return float(d.mean()) if d.size else float("nan"), se, int(d.size)
+        return _difference_stats(at(larger) - at(smaller))
 
     return measure
 
@@ -149,10 +153,7 @@ def _paired_between(larger, smaller, metric):
         x = [np.asarray(s[k]["members"][metric], dtype=float) for k in (larger, smaller)]
         if any(a.shape[0] != 1 for a in x) or x[0].shape != x[1].shape:
             raise ValueError(f"{larger!r} and {smaller!r} must be one-value ensembles of the same starts")
-        d = (x[0] - x[1])[0]
-        d = d[np.isfinite(d)]
-        se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else float("nan")
-        return float(d.mean()) if d.size else float("nan"), se, int(d.size)
+        return _difference_stats((x[0] - x[1])[0])
 
     return measure
 

@@ -27,7 +27,7 @@ from tqdm import tqdm
 
 from .casefile import build, load_case_dict
 from .ensemble import case_start, ensemble_keys
-from .metrics import point_rows, summary
+from .metrics import RPM, point_rows, summary
 from .paper import CLAIMS, ENSEMBLE_SEED, ENSEMBLES, FIGURES, IMPACTOR_FIGURES, RUNS, Ensemble, Run
 from .results import write_atomic
 from .simulate import check, simulate
@@ -72,17 +72,16 @@ def ensemble_summary(ds) -> dict:
     per value (amplitudes and RMS in mm, bit speed min / max / mean in rpm as ``bit_rpm_*``,
     impact rate in 1/s, contact fraction), their means and standard errors."""
     axis = next(k for k in ds.coords if k != "ensemble")
-    names = [v for v in ds.data_vars if v.startswith(("amplitude_", "rms_")) and not v.endswith(("_mean", "_stderr"))]
-    names += ["impact_rate", "contact_fraction"]
-    rpm = {f"bit_rpm_{s}": f"bit_speed_{s}" for s in ("min", "max", "mean")}
+    lengths = [v for v in ds.data_vars if v.startswith(("amplitude_", "rms_")) and not v.endswith(("_mean", "_stderr"))]
+    # summary name -> (dataset variable, scale): m -> mm, rad/s -> rpm
+    fields = {n: (n, 1e3) for n in lengths} | {n: (n, 1.0) for n in ("impact_rate", "contact_fraction")}
+    fields |= {f"bit_rpm_{s}": (f"bit_speed_{s}", 1.0 / RPM) for s in ("min", "max", "mean")}
 
-    def listed(v, name):
-        scale = 1e3 if name.startswith(("amplitude_", "rms_")) else 30.0 / np.pi if name.startswith("bit_") else 1.0
-        return (np.asarray(ds[v].values, dtype=float) * scale).tolist()
+    def listed(suffix):
+        return {n: (np.asarray(ds[v + suffix].values, dtype=float) * scale).tolist()
+                for n, (v, scale) in fields.items()}
 
-    members = {n: listed(n, n) for n in names} | {r: listed(v, v) for r, v in rpm.items()}
-    mean = {n: listed(f"{n}_mean", n) for n in names} | {r: listed(f"{v}_mean", v) for r, v in rpm.items()}
-    stderr = {n: listed(f"{n}_stderr", n) for n in names} | {r: listed(f"{v}_stderr", v) for r, v in rpm.items()}
+    members, mean, stderr = listed(""), listed("_mean"), listed("_stderr")
     return dict(axis=axis, values=np.asarray(ds[axis].values, dtype=float).tolist(),
                 starts=int(ds.sizes["ensemble"]), n_ok=np.asarray(ds["n_ok"].values).tolist(),
                 members=members, mean=mean, stderr=stderr)
