@@ -65,6 +65,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     s.add_argument("--plot", action="store_true", help="with --out: also write time-series figures")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    s.add_argument("--random-start", type=int, metavar="I",
+                   help="start the impactors from random start I (from 0) of --seed instead of the case's "
+                        "start: the I-th member of `drilljax sweep --ensemble N --seed S`; `drilljax reproduce` "
+                        "uses seed 0")
+    s.add_argument("--seed", type=int, help="seed of --random-start (default 0)")
 
     sw = sub.add_parser("sweep", help="run a grid of designs (x an ensemble of random starts) into one dataset")
     _case_args(sw)
@@ -195,13 +200,24 @@ def cmd_simulate(args):
         raise UsageError(f"--duration: must be positive, got {args.duration}")
     if args.plot and not args.out:
         raise UsageError("--plot needs --out DIR")
+    if args.random_start is not None and args.random_start < 0:
+        raise UsageError(f"--random-start: must be a start index >= 0, got {args.random_start}")
+    if args.seed is not None and args.random_start is None:
+        raise UsageError("--seed: only with --random-start I")
     resolved = load_case_dict(args.case, args.overrides)
     if args.duration is not None:
         resolved["simulation"]["duration"] = args.duration
         resolved["simulation"]["window"] = min(resolved["simulation"]["window"], args.duration)
     case = build(resolved)
-    result = check(simulate(case, progress=not (args.no_progress or args.json)))
-    summ = summary(case, result)
+    y0, start = None, {"impactors": "case"}
+    if args.random_start is not None:
+        from .ensemble import DEFAULT_SPREAD, case_start, start_key
+
+        seed = 0 if args.seed is None else args.seed
+        y0 = case_start(case, start_key(seed, args.random_start))
+        start = {"impactors": "random", "index": args.random_start, "seed": seed, "spread": DEFAULT_SPREAD}
+    result = check(simulate(case, y0=y0, progress=not (args.no_progress or args.json)))
+    summ = summary(case, result) | {"start": start}
     if args.out:
         from .plots import simulation_overview
         from .results import save_dataset, to_dataset, write_atomic

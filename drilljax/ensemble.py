@@ -63,3 +63,13 @@ def case_start(case: Case, key=None, spread: float = DEFAULT_SPREAD) -> State | 
 def ensemble_keys(seed: int, n: int):
     """``n`` keys for the random starts of an ensemble; the same seed gives the same starts."""
     return jax.random.split(jax.random.PRNGKey(seed), n)
+
+
+def start_key(seed: int, index: int):
+    """The key of random start `index` (from 0) of seed `seed`: ``ensemble_keys(seed, n)[index]``
+    for every ``n > index``, since JAX's (partitionable) threefry splits a key into keys that do
+    not depend on how many are drawn. So one start of a sweep's ensemble, or of a
+    `drilljax reproduce` run (seed 0), can be rerun on its own (`drilljax simulate --random-start`)."""
+    if index < 0:
+        raise ValueError(f"random start index must be >= 0, got {index}")
+    return ensemble_keys(seed, index + 1)[index]

@@ -150,6 +150,46 @@ def test_results_file_reproduces_the_run(tmp_path):
     assert float(amplitude(case, res, "D")) > 0
 
 
+def test_random_start_from_the_cli_is_the_ensembles_start(tmp_path):
+    """`simulate --random-start I --seed S` starts where member I of every ensemble of seed S
+    does (`drilljax sweep --ensemble N --seed S`), whatever N, and says so in its summary."""
+    import json
+
+    from drilljax.cli import main
+    from drilljax.ensemble import DEFAULT_SPREAD, ensemble_keys, random_offsets, start_key
+    from drilljax.results import load_dataset
+
+    for n in (2, 12):
+        np.testing.assert_array_equal(np.asarray(start_key(3, 1)), np.asarray(ensemble_keys(3, n)[1]))
+    out = tmp_path / "run"
+    assert main(["simulate", "da", "--duration", "0.05", "--random-start", "1", "--seed", "3",
+                 "--out", str(out), "--no-progress"]) == 0
+    ds = load_dataset(out / "result.nc")
+    vf = build_vector_field(drilljax.load_case("da"))
+    offset, velocity = random_offsets(ensemble_keys(3, 2)[1], vf.n_imp, vf.clearance, vf.spin)
+    assert float(np.abs(offset).max()) > 1e-4  # a real offset, not the concentric start
+    np.testing.assert_allclose(ds["impactor_rel"].values[0], np.asarray(offset), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(ds["impactor_rel_velocity"].values[0], np.asarray(velocity), rtol=1e-12, atol=1e-15)
+    start = {"impactors": "random", "index": 1, "seed": 3, "spread": DEFAULT_SPREAD}
+    assert json.loads(ds.attrs["summary"])["start"] == start
+    assert json.loads((out / "summary.json").read_text())["start"] == start
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (["--random-start", "-1"], "--random-start"),
+    (["--random-start", "one"], "--random-start"),
+    (["--seed", "3"], "--seed"),
+])
+def test_simulate_bad_random_start(tmp_path, capsys, argv, flag):
+    from drilljax.cli import main
+
+    out = tmp_path / "run"
+    assert main(["simulate", "da", *argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and flag in err[0]
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("override, key", [
     ("impactors.clearance=0.0", "impactors.clearance"),
     ("impactors.clearance=-0.01", "impactors.clearance"),
@@ -188,6 +228,7 @@ def test_simulate_json(capsys):
     assert set(s["amplitude_mm"]) == {"B", "C", "D"}
     assert set(s["bit_rpm"]) == {"min", "max", "mean"}
     assert isinstance(s["stick_slip"], bool) and isinstance(s["impacts"], int) and s["steps"] > 0
+    assert s["start"] == {"impactors": "case"}
 
 
 def test_linear_orbit_matches_frequency_domain_response():
