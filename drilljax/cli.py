@@ -74,8 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw = sub.add_parser("sweep", help="run a grid of designs (x an ensemble of random starts) into one dataset")
     _case_args(sw)
     sw.add_argument("--grid", action="append", default=[], metavar="KEY=LO:HI:N", required=True,
-                    help="a grid axis: N values of the case key KEY from LO to HI (N = 1: LO); repeatable, "
-                         "the grid is their Cartesian product")
+                    help="a grid axis: N values of the case key KEY from LO to HI (N = 1: LO), or KEY=V1,V2,... "
+                         "for those values; repeatable, the grid is their Cartesian product")
     sw.add_argument("--ensemble", type=int, metavar="N",
                     help="run each design from N random starts, the same for every design (default: the case's start)")
     sw.add_argument("--seed", type=int, default=0, help="seed of the ensemble's random starts (default 0)")

@@ -1,4 +1,4 @@
-"""Sweep grids: axes of case values (``KEY=LO:HI:N``), checked against the case schema and
+"""Sweep grids: axes of case values (``KEY=LO:HI:N`` or ``KEY=V1,V2,...``), checked against the case schema and
 at every corner of the grid box before anything runs. Every problem is a `SweepError`
 whose message is one line naming the key."""
 
@@ -38,24 +38,32 @@ class Axis:
         return len(self.values)
 
 
+def _number(key: str, name: str, p: str) -> float:
+    try:
+        v = float(p)
+    except ValueError:
+        raise SweepError(f"--grid {key}: {name} {p.strip()!r} is not a number") from None
+    if not math.isfinite(v):
+        raise SweepError(f"--grid {key}: {name} must be finite, got {p.strip()}")
+    return v
+
+
 def parse_grid(text: str) -> Axis:
-    """Parse ``KEY=LO:HI:N`` (LO < HI, N >= 1; N = 1 means LO)."""
+    """Parse ``KEY=LO:HI:N`` (LO < HI, N >= 1; N = 1 means LO) or ``KEY=V1,V2,...`` (those
+    values, in that order, each once)."""
+    form = "must read KEY=LO:HI:N or KEY=V1,V2,..."
     if "=" not in text:
-        raise SweepError(f"--grid {text}: must read KEY=LO:HI:N")
+        raise SweepError(f"--grid {text}: {form}")
     key, spec = (s.strip() for s in text.split("=", 1))
+    if key and ":" not in spec:
+        values = [_number(key, "value", p) for p in spec.split(",")]
+        if len(set(values)) != len(values):
+            raise SweepError(f"--grid {key}: values must differ, got {spec}")
+        return Axis(key, tuple(values))
     parts = spec.split(":")
     if not key or len(parts) != 3:
-        raise SweepError(f"--grid {text}: must read KEY=LO:HI:N")
-    bounds = []
-    for name, p in zip(("LO", "HI"), parts[:2], strict=True):
-        try:
-            v = float(p)
-        except ValueError:
-            raise SweepError(f"--grid {key}: {name} {p.strip()!r} is not a number") from None
-        if not math.isfinite(v):
-            raise SweepError(f"--grid {key}: {name} must be finite, got {p.strip()}")
-        bounds.append(v)
-    lo, hi = bounds
+        raise SweepError(f"--grid {text}: {form}")
+    lo, hi = (_number(key, name, p) for name, p in zip(("LO", "HI"), parts[:2], strict=True))
     try:
         n = int(parts[2])
     except ValueError:
@@ -74,7 +82,7 @@ def _as_axes(grid) -> list[Axis]:
     else:
         axes = [parse_grid(a) if isinstance(a, str) else a for a in grid]
     if not axes:
-        raise SweepError("--grid: give at least one axis KEY=LO:HI:N")
+        raise SweepError("--grid: give at least one axis KEY=LO:HI:N or KEY=V1,V2,...")
     seen = set()
     for a in axes:
         if a.key in seen:

@@ -17,6 +17,7 @@ judging several), and the few, short starts of ``--quick`` rarely resolve one.
 from __future__ import annotations
 
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -36,11 +37,36 @@ QUICK_DURATION = 3.0
 CONFIDENCE = 0.95
 
 
-def _case(run: Run | Ensemble, quick: bool):
+def _overrides(run: Run | Ensemble, quick: bool) -> tuple[str, ...]:
+    """The run's overrides plus its duration and window (``--quick``: 3 s)."""
     d = load_case_dict(run.case, run.overrides)
-    d["simulation"]["duration"] = QUICK_DURATION if quick else run.duration
-    d["simulation"]["window"] = min(d["simulation"]["window"], 0.4 * d["simulation"]["duration"])
-    return build(d)
+    duration = QUICK_DURATION if quick else run.duration
+    window = min(d["simulation"]["window"], duration * 2 / 5)
+    return (*run.overrides, f"simulation.duration={float(duration)!r}", f"simulation.window={float(window)!r}")
+
+
+def _case(run: Run | Ensemble, quick: bool):
+    return build(load_case_dict(run.case, _overrides(run, quick)))
+
+
+def command(run: Run | Ensemble, quick: bool = False) -> str:
+    """The command line that reruns one run (`drilljax simulate`, from the same random start
+    where the run has one) or one ensemble (`drilljax sweep`) of `reproduce` on its own."""
+    sets = [f"--set={o}" for o in _overrides(run, quick)]
+    if isinstance(run, Ensemble):
+        values = ",".join(repr(float(v)) for v in run.values)
+        argv = ["sweep", run.case, *sets, f"--grid={run.axis}={values}", f"--ensemble={n_members(run, quick)}",
+                f"--seed={ENSEMBLE_SEED}", f"--out={run.key}.nc"]
+    else:
+        start = [] if run.ensemble is None else ["--random-start=0", f"--seed={ENSEMBLE_SEED}"]
+        argv = ["simulate", run.case, *sets, *start, f"--out={run.key}"]
+    return shlex.join(["drilljax", *argv])
+
+
+def commands_markdown(runs, ensembles, quick: bool) -> str:
+    lines = ["## Rerun one", "", "Each run and ensemble above on its own (`--out` writes its results file):", ""]
+    lines += [f"- `{r.key}` ({r.label}): `{command(r, quick)}`" for r in (*runs, *ensembles)]
+    return "\n".join(lines) + "\n"
 
 
 def n_members(ensemble: Ensemble, quick: bool) -> int:
@@ -48,7 +74,8 @@ def n_members(ensemble: Ensemble, quick: bool) -> int:
 
 
 def first_start_key(ensemble: Ensemble, quick: bool):
-    """The PRNG key of the first random start of `ensemble` (the start of a `Run` that names it)."""
+    """The PRNG key of the first random start of `ensemble` (the start of a `Run` that names it):
+    `start_key` 0 of `ENSEMBLE_SEED`, so ``drilljax simulate --random-start 0`` reruns it."""
     return ensemble_keys(ENSEMBLE_SEED, n_members(ensemble, quick))[0]
 
 
@@ -231,8 +258,8 @@ def figures(results: dict, out: Path) -> list[Path]:
 
 def reproduce(out: str | Path, quick: bool = False, progress: bool = True, runs=RUNS,
               ensembles=ENSEMBLES) -> list[dict]:
-    """Run the paper's cases and ensembles, write figures, ``summaries.json``, ``comparison.md``
-    and ``comparison.json`` to `out`."""
+    """Run the paper's cases and ensembles, write figures, ``summaries.json`` (with the command
+    that reruns each run or ensemble on its own), ``comparison.md`` and ``comparison.json`` to `out`."""
     out = Path(out)
     clash = {r.key for r in runs} & {e.key for e in ensembles}
     if clash:
@@ -240,12 +267,15 @@ def reproduce(out: str | Path, quick: bool = False, progress: bool = True, runs=
     results = run_all(runs, quick, progress, ensembles)
     summaries = {k: summary(c, r) for k, (c, r) in results.items()}
     summaries.update(run_ensembles(ensembles, quick, progress))
+    for item in (*runs, *ensembles):
+        summaries[item.key]["command"] = command(item, quick)
     rows = compare(summaries)
     figures(results, out)
     write_atomic(out / "summaries.json",
                  lambda p: Path(p).write_text(json.dumps(json_ready(summaries), indent=2, allow_nan=False)))
     write_atomic(out / "comparison.json", lambda p: Path(p).write_text(json.dumps(rows, indent=2)))
-    write_atomic(out / "comparison.md", lambda p: Path(p).write_text(markdown_table(rows)))
+    write_atomic(out / "comparison.md",
+                 lambda p: Path(p).write_text(markdown_table(rows) + "\n" + commands_markdown(runs, ensembles, quick)))
     if progress:
         print(markdown_table(rows))
         print(f"figures and tables in {out}/")

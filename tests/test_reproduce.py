@@ -3,6 +3,7 @@ judged on, the ensemble summary, and (slow) the whole pipeline on small runs."""
 
 import json
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -184,6 +185,48 @@ def test_random_start_runs_share_the_ensembles_first_start():
     assert {"rob-d10r", "rob-d20r", "rob-d30r", "da-even", "da-mode", "st-mu035"} <= shared
 
 
+def _same_case(a, b):
+    la, ta = jax.tree_util.tree_flatten(a)
+    lb, tb = jax.tree_util.tree_flatten(b)
+    return ta == tb and all(np.array_equal(np.asarray(x), np.asarray(y)) for x, y in zip(la, lb, strict=True))
+
+
+@pytest.mark.parametrize("quick", [False, True])
+def test_each_run_and_ensemble_has_a_command_that_reruns_it(quick):
+    """`reproduce.command` parsed by the CLI builds the same case, from the same start, and for an
+    ensemble the same axis values, starts and seed."""
+    import shlex
+
+    from drilljax.casefile import build, load_case_dict
+    from drilljax.cli import build_parser
+    from drilljax.ensemble import start_key
+    from drilljax.sweep import prepare
+
+    parser = build_parser()
+    for item in (*RUNS, *ENSEMBLES):
+        argv = shlex.split(rp.command(item, quick))
+        assert argv[0] == "drilljax"
+        args = parser.parse_args(argv[1:])
+        if isinstance(item, Ensemble):
+            case, axes, _ = prepare(args.case, args.overrides, args.grid, args.duration)
+            assert args.command == "sweep" and len(axes) == 1 and axes[0].key == item.axis
+            assert axes[0].values == tuple(item.values)
+            assert args.ensemble == rp.n_members(item, quick) and args.seed == rp.ENSEMBLE_SEED
+            expected = rp._case(item, quick)
+        else:
+            assert args.command == "simulate" and args.duration is None
+            case = build(load_case_dict(args.case, args.overrides))
+            expected = rp._case(item, quick)
+            if item.ensemble is None:
+                assert args.random_start is None
+            else:  # the run's start is the first of its ensemble, which start 0 of the seed is
+                assert args.random_start == 0 and args.seed == rp.ENSEMBLE_SEED
+                by_key = {e.key: e for e in ENSEMBLES}
+                np.testing.assert_array_equal(np.asarray(start_key(args.seed, 0)),
+                                              np.asarray(rp.first_start_key(by_key[item.ensemble], quick)))
+        assert _same_case(case, expected), item.key
+
+
 @pytest.mark.slow
 def test_reproduce_pipeline_on_small_runs(tmp_path):
     """`reproduce --quick` on a reduced model: a random-start run, a two-start ensemble, every
@@ -200,5 +243,8 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     assert np.shape(summaries["rob-clearance"]["members"]["amplitude_C"]) == (3, 2)
     assert np.shape(summaries["rob-clearance"]["members"]["impact_rate"]) == (3, 2)
     assert json.loads((tmp_path / "comparison.json").read_text()) == rows
-    assert "| claim |" in (tmp_path / "comparison.md").read_text()
+    md = (tmp_path / "comparison.md").read_text()
+    assert "| claim |" in md and f"`{rp.command(runs[0], True)}`" in md
+    assert summaries["rob-d20r"]["command"] == rp.command(runs[0], True)
+    assert summaries["rob-clearance"]["command"] == rp.command(ens[0], True)
     assert (tmp_path / "fig11-13_rob_clearance.png").exists() and (tmp_path / "fig12-13_rob_impactor.png").exists()

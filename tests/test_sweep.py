@@ -246,6 +246,11 @@ BAD = [
     (["--grid", "impactors.clearance=a:0.02:3"], "impactors.clearance"),
     (["--grid", "impactors.clearance=nan:0.02:3"], "impactors.clearance"),
     (["--grid", "impactors.clearance"], "impactors.clearance"),
+    (["--grid", "impactors.clearance="], "impactors.clearance"),
+    (["--grid", "impactors.clearance=0.01,a"], "impactors.clearance"),
+    (["--grid", "impactors.clearance=0.01,inf"], "impactors.clearance"),
+    (["--grid", "impactors.clearance=0.01,0.02,0.01"], "impactors.clearance"),  # a value twice
+    (["--grid", "impactors.clearance=0.01,0.0"], "impactors.clearance"),  # must be positive
     (["--grid", "=0:1:2"], "--grid"),
     (["--grid", "impactors.clearance=0:0.02:3"], "impactors.clearance"),  # must be positive
     (["--grid", "impactors.masses=1:2:3"], "impactors.masses"),  # a list
@@ -260,6 +265,17 @@ BAD = [
     (["--grid", "operation.rpm=80:100:3", "--method", "magic"], "--method"),
     ([], "--grid"),
 ]
+
+
+def test_grid_of_listed_values():
+    """``KEY=V1,V2,...`` gives exactly those values in that order (``LO:HI:N`` spaces them
+    evenly, which need not hit a decimal value exactly)."""
+    from drilljax.grid import parse_grid
+
+    a = parse_grid("impactors.clearance=0.03, 0.01,0.02")
+    assert a.key == "impactors.clearance" and a.values == (0.03, 0.01, 0.02)
+    assert parse_grid("operation.rpm=91").values == (91.0,)
+    assert parse_grid("impactors.clearance=0.01:0.03:3").values[::2] == (0.01, 0.03)
 
 
 @pytest.mark.parametrize("extra,field", BAD)
