@@ -213,6 +213,9 @@ def cmd_simulate(args):
     if args.random_start is not None:
         from .ensemble import DEFAULT_SPREAD, case_start, start_key
 
+        if not case.impactors.enabled or case.impactors.masses.shape[0] == 0:
+            raise UsageError("--random-start: the case simulates no impactors (impactors.enabled = false "
+                             "or impactors.masses = [])")
         seed = 0 if args.seed is None else args.seed
         y0 = case_start(case, start_key(seed, args.random_start))
         start = {"impactors": "random", "index": args.random_start, "seed": seed, "spread": DEFAULT_SPREAD}

@@ -179,6 +179,8 @@ def test_random_start_from_the_cli_is_the_ensembles_start(tmp_path):
     (["--random-start", "-1"], "--random-start"),
     (["--random-start", "one"], "--random-start"),
     (["--seed", "3"], "--seed"),
+    (["--random-start", "0", "--set", "impactors.enabled=false"], "--random-start"),
+    (["--random-start", "0", "--set", "impactors.masses=[]"], "--random-start"),
 ])
 def test_simulate_bad_random_start(tmp_path, capsys, argv, flag):
     from drilljax.cli import main
