@@ -1,4 +1,5 @@
-"""Process-wide JAX configuration: float64 everywhere, and a CPU thread pool that cannot wedge.
+"""Process-wide JAX configuration: float64 everywhere, random keys that do not depend on how
+many are split off, and a CPU thread pool that cannot wedge.
 
 **The CPU pool.** With jaxlib 0.10.2, batched LAPACK kernels on the CPU split their batch into
 tasks on XLA's intra-op thread pool and then block that thread until the tasks are done
@@ -51,3 +52,5 @@ if _one_thread_cpu_pool():
 import jax  # noqa: E402  (after PJRT_NPROC)
 
 jax.config.update("jax_enable_x64", True)
+# Random start i of a seed is the same key however many starts are drawn (`ensemble.start_key`).
+jax.config.update("jax_threefry_partitionable", True)
