@@ -95,8 +95,10 @@ RUNS = [
 # the ensembles below measure how much the result depends on which. The Kxy run (93 rpm)
 # borrows a key only: its spin scales its impactors' start speeds, and no ensemble runs its case.
 ENSEMBLES = [
+    # 36 starts: with 12 the 20-against-30 mm difference at C (about 0.3 mm of 10) had a standard
+    # error of 0.21 mm, three times too wide to resolve it; the others resolve with 12.
     Ensemble("rob-clearance", "rob", (EVEN,), "impactors.clearance", (0.01, 0.02, 0.03),
-             "ROB 119 rpm, 286 kg, d = 10 / 20 / 30 mm, random impactor starts"),
+             "ROB 119 rpm, 286 kg, d = 10 / 20 / 30 mm, random impactor starts", members=36),
     Ensemble("da-even-random", "da", (EVEN,), "impactors.clearance", (0.01,),
              "DA 91 rpm Coulomb, even masses, d = 10 mm, random impactor starts", members=6, quick_members=2),
     Ensemble("da-mode-random", "da", (MODE,), "impactors.clearance", (0.01,),
