@@ -18,7 +18,8 @@ HALF = "impactors.masses=[15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9]"
 MODE = "impactors.masses=[15.9, 15.9, 31.8, 47.7, 63.6, 47.7, 31.8, 15.9, 15.9]"
 OFF = ("impactors.enabled=false", "torsional_damper.enabled=false")
 STRIBECK = ("bit.model='stribeck'", "bit.static_torque=200.0")
-ST_MU035 = (MODE, *STRIBECK, "impactors.clearance=0.02", "torsional_damper.friction=0.35")
+ST_D20 = (MODE, *STRIBECK, "impactors.clearance=0.02")  # the Stribeck runs with dampers (Figs 17, 19)
+ST_MU035 = (*ST_D20, "torsional_damper.friction=0.35")
 
 
 @dataclass(frozen=True)
@@ -74,7 +75,7 @@ RUNS = [
     Run("da-mu035", "da", (EVEN, "torsional_damper.friction=0.35"), "DA 91 rpm Coulomb, even, mu_A = 0.35, random start",
         ensemble="da-even-random"),
     Run("st-none", "da", OFF + STRIBECK, "DA 91 rpm Stribeck, no dampers"),
-    Run("st-mode", "da", (MODE, *STRIBECK, "impactors.clearance=0.02"),
+    Run("st-mode", "da", ST_D20,
         "DA Stribeck, mode-oriented, d = 20 mm, random start", ensemble="st-mu035-random"),
     Run("st-mu035", "da", ST_MU035, "DA Stribeck, d = 20 mm, mu_A = 0.35, random start", ensemble="st-mu035-random"),
     Run("long-c-none", "da-long", OFF + ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, no dampers", 20.0),
