@@ -47,6 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="range for critical speeds (default 0 300)")
     m.add_argument("--count", type=int, default=20, help="number of modes to report (default 20)")
     m.add_argument("--method", choices=("reduced", "full"), default="reduced")
+    m.add_argument("--attached-impactors", action="store_true",
+                   help="fix each impactor to its collar station as a lumped mass, as when they "
+                        "ride their walls (drilljax.attach_impactors)")
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.add_argument("--shapes", action="store_true", help="include mode shapes")
     m.add_argument("--plot", metavar="FILE", help="plot the critical-speed mode shape nearest --rpm")
@@ -122,6 +125,7 @@ def _point_depths(case):
 
 
 def cmd_modes(args):
+    from .attached import attach_impactors
     from .plots import mode_shapes
     from .reports import modal_analysis
 
@@ -129,6 +133,8 @@ def cmd_modes(args):
     if args.count < 1:
         raise UsageError(f"--count: must be at least 1, got {args.count}")
     case = _load(args)
+    if args.attached_impactors:
+        case = attach_impactors(case)
     res = modal_analysis(case, args.rpm, args.count, shapes=args.shapes or bool(args.plot),
                          rpm_range=tuple(args.rpm_range), method=args.method)
     if args.plot:
@@ -140,10 +146,11 @@ def cmd_modes(args):
     if not args.shapes:
         for e in res["critical_speeds"]:
             e.pop("shape", None)
+    res["attached_impactors"] = args.attached_impactors
     if args.json:
         print(json.dumps(res))
         return
-    print(f"case {res['case']} at {res['rpm']:g} rpm")
+    print(f"case {res['case']} at {res['rpm']:g} rpm" + (", impactors attached" if args.attached_impactors else ""))
     print(f"{'#':>3} {'f (Hz)':>10} {'re (1/s)':>10} {'im (rad/s)':>11} {'zeta':>8}  kind")
     for i, e in enumerate(res["modes"]):
         kind = e["kind"] + (f" {e['whirl']}" if e["whirl"] else "")
