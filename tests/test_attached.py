@@ -93,6 +93,17 @@ def test_attach_impactors_adds_each_mass_once():
     assert abs(reduced - fe) < 1e-5 * abs(fe)
     bare = _unstable(drilljax.complex_modes(case).eigenvalues)
     assert fe.real > 1.15 * bare.real and fe.imag < 0.92 * bare.imag  # heavier: slower, less damped
+    # A pure function of the case tree: the growth rate's derivative with respect to a common scale
+    # of the impactor masses matches central differences.
+
+    def growth(scale):
+        scaled = drilljax.replace(case, "impactors.masses", case.impactors.masses * scale)
+        return jnp.max(jnp.real(drilljax.complex_modes(drilljax.attach_impactors(scaled)).eigenvalues))
+
+    slope = jax.grad(growth)(1.0)
+    h = 1e-4
+    np.testing.assert_allclose(slope, (growth(1.0 + h) - growth(1.0 - h)) / (2 * h), rtol=1e-6)
+    assert slope > 0  # more riding mass, faster growth
 
 
 def test_riding_impactors_whirl_at_the_attached_rate():
