@@ -28,10 +28,12 @@ from .case import Case, Lumped
 def attach_impactors(case: Case) -> Case:
     """The case with every impactor replaced by a lumped mass at its collar station.
 
-    Each impactor becomes a `Lumped` mass (its own mass, no polar or diametral inertia:
-    a riding impactor rolls, so it adds no rotary inertia to the collar) at a new named
-    point ``impactor1``, ``impactor2``, ... on its station's node, and the case keeps no
-    impactor bodies. The weight carried by the string is unchanged (an impactor's weight
+    Each impactor becomes a `Lumped` mass (its own mass) at a new named point
+    ``impactor1``, ``impactor2``, ... on its station's node, and the case keeps no
+    impactor bodies. The lumped masses carry no polar or diametral inertia: the model is
+    one of the lateral whirl. A riding impactor spins on its own, rolling on its wall,
+    rather than turning with the collar; the rolling ties its spin to the collar's speed
+    only through the contact, which this model leaves out of the torsional modes. The weight carried by the string is unchanged (an impactor's weight
     is counted once, now as a lumped mass), so the axial load and the stress stiffening
     are those of the original case. A case whose impactors are disabled is returned
     unchanged.
