@@ -129,8 +129,8 @@ def test_modes_json(capsys, rob):
     assert rc == 0 and err == ""
     assert len(out.strip().splitlines()) == 1
     res = json.loads(out)
-    assert set(res) == {"case", "rpm", "modes", "critical_speeds"}
-    assert res["case"] == "rob" and res["rpm"] == 119.0
+    assert set(res) == {"case", "rpm", "modes", "critical_speeds", "attached_impactors"}
+    assert res["case"] == "rob" and res["rpm"] == 119.0 and res["attached_impactors"] is False
     modes = res["modes"]
     assert len(modes) == 20
     freqs = [m["frequency_hz"] for m in modes]
