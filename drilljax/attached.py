@@ -33,9 +33,11 @@ def attach_impactors(case: Case) -> Case:
     impactor bodies. The lumped masses carry no polar or diametral inertia: the model is
     one of the lateral whirl. A riding impactor spins on its own, rolling on its wall,
     rather than turning with the collar; the rolling ties its spin to the collar's speed
-    only through the contact, which this model leaves out of the torsional modes. The weight carried by the string is unchanged (an impactor's weight
-    is counted once, now as a lumped mass), so the axial load and the stress stiffening
-    are those of the original case. A case whose impactors are disabled is returned
+    only through the contact, which this model leaves out of the torsional modes.
+
+    The weight carried by the string is unchanged (an impactor's weight is counted once,
+    now as a lumped mass), so the axial load and the stress stiffening are those of the
+    original case. A case whose impactors are disabled, or that has none, is returned
     unchanged.
     """
     imp = case.impactors

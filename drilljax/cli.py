@@ -132,9 +132,9 @@ def cmd_modes(args):
     _positive_range(*args.rpm_range, "--rpm-range")
     if args.count < 1:
         raise UsageError(f"--count: must be at least 1, got {args.count}")
-    case = _load(args)
-    if args.attached_impactors:
-        case = attach_impactors(case)
+    loaded = _load(args)
+    case = attach_impactors(loaded) if args.attached_impactors else loaded
+    attached = case is not loaded  # false for a case with no impactors to attach
     res = modal_analysis(case, args.rpm, args.count, shapes=args.shapes or bool(args.plot),
                          rpm_range=tuple(args.rpm_range), method=args.method)
     if args.plot:
@@ -146,11 +146,11 @@ def cmd_modes(args):
     if not args.shapes:
         for e in res["critical_speeds"]:
             e.pop("shape", None)
-    res["attached_impactors"] = args.attached_impactors
+    res["attached_impactors"] = attached
     if args.json:
         print(json.dumps(res))
         return
-    print(f"case {res['case']} at {res['rpm']:g} rpm" + (", impactors attached" if args.attached_impactors else ""))
+    print(f"case {res['case']} at {res['rpm']:g} rpm" + (", impactors attached" if attached else ""))
     print(f"{'#':>3} {'f (Hz)':>10} {'re (1/s)':>10} {'im (rad/s)':>11} {'zeta':>8}  kind")
     for i, e in enumerate(res["modes"]):
         kind = e["kind"] + (f" {e['whirl']}" if e["whirl"] else "")

@@ -149,3 +149,6 @@ def test_modes_cli_attached_impactors(capsys):
     expected = _unstable(drilljax.complex_modes(drilljax.attach_impactors(case), 93.0).eigenvalues)
     np.testing.assert_allclose(top["eigenvalue"], [expected.real, expected.imag], rtol=1e-9)
     assert abs(expected - PAPER_BARE) > 0.5  # the flag changes the answer
+    # With no impactors there is nothing to attach, and the output says so.
+    assert main(["modes", "da", "--json", "--count", "2", "--attached-impactors", "--set=impactors.masses=[]"]) == 0
+    assert json.loads(capsys.readouterr().out)["attached_impactors"] is False
