@@ -12,9 +12,9 @@ import drilljax
 from drilljax.assembly import U, V, W, axial_tension, collar_stations, dof
 from drilljax.cli import main
 from drilljax.dynamics import build_vector_field, initial_state
+from drilljax.paper import MODE  # the paper's mode-oriented masses
 from drilljax.simulate import simulate
 
-MODE = "impactors.masses=[15.9, 15.9, 31.8, 47.7, 63.6, 47.7, 31.8, 15.9, 15.9]"
 # Fig. 22's case (mode-oriented masses, d = 20 mm, Kxy = 7 kN/m at 93 rpm), steady rotation, no
 # torsional damper (it acts on torsion only and would only slow the run).
 KXY = (MODE, "impactors.clearance=0.02", "operation.rpm=93.0", "cross_coupling.kxy=7000.0",
@@ -38,8 +38,7 @@ def _attached_linearisation(vf):
     S = np.asarray(m.stiffness_op)[lat, lat]
     D = -np.asarray(m.rate_ops[:n])[lat, lat] + float(vf.spin) * np.asarray(m.rate_ops[n:])[lat, lat]
     sv, sw = np.asarray(vf.station_op[:ni, lat]), np.asarray(vf.station_op[ni:2 * ni, lat])
-    M = np.eye(2 * nl) + np.einsum("i,ij,ik->jk", np.asarray(vf.imp_mass), sv, sv) \
-        + np.einsum("i,ij,ik->jk", np.asarray(vf.imp_mass), sw, sw)
+    M = np.eye(2 * nl) + sum(np.einsum("i,ij,ik->jk", np.asarray(vf.imp_mass), s, s) for s in (sv, sw))
     Mi = np.linalg.inv(M)
     A = np.block([[np.zeros((2 * nl, 2 * nl)), np.eye(2 * nl)], [Mi @ S, Mi @ D]])
     return np.linalg.eig(A)
@@ -91,8 +90,7 @@ def test_attach_impactors_adds_each_mass_once():
     # The finite-element route (lumped masses, 40-mode basis) and the simulator's reduced lateral
     # operators with station masses (32 modes) give the same unstable whirl.
     fe = _unstable(drilljax.complex_modes(att).eigenvalues)
-    lam, _ = _attached_linearisation(build_vector_field(case))
-    reduced = lam[np.argmax(lam.real)]
+    reduced = _unstable(_attached_linearisation(build_vector_field(case))[0])
     assert abs(reduced - fe) < 1e-5 * abs(fe)
     assert fe.real > 1.15 * PAPER_BARE.real and fe.imag < 0.92 * PAPER_BARE.imag  # heavier: slower, less damped
     # A pure function of the case tree: the impactor masses stay leaves of the design, so a
