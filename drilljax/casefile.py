@@ -33,6 +33,7 @@ from .case import (
 from .schema import ARRAY_TABLES, NAMED_TABLES, SCHEMA, SECTION, Key
 
 AUTO_POINTS = ("O", "A", "B", "D")
+MAX_OUTPUT_SAMPLES = 10_000_000  # duration x save_rate; each sample holds ~150 floats per run
 
 
 class CaseError(ValueError):
@@ -208,6 +209,22 @@ def resolve(raw: dict) -> dict:
     return out
 
 
+def check_duration(duration, save_rate: float, key: str = "simulation.duration") -> float:
+    """`duration` (s) as a float, or a `CaseError` naming `key`: it must be finite and
+    positive, and its output grid (``duration * save_rate`` samples) at most
+    `MAX_OUTPUT_SAMPLES`, so that a mistyped duration fails here rather than in allocation."""
+    d = float(duration)
+    if not math.isfinite(d):
+        raise CaseError(f"{key}: must be finite, got {duration}")
+    if not d > 0:
+        raise CaseError(f"{key}: must be positive, got {duration}")
+    n = d * save_rate
+    if n > MAX_OUTPUT_SAMPLES:
+        raise CaseError(f"{key}: {d:g} s at simulation.save_rate = {save_rate:g} Hz is {n:.3g} output samples, "
+                        f"more than {MAX_OUTPUT_SAMPLES:.0e}; shorten the run or lower the save rate")
+    return d
+
+
 def _check_consistency(c: dict) -> None:
     collar_name, collar = list(c["sections"].items())[-1]
     n_st = collar["elements"] - 1
@@ -216,6 +233,7 @@ def _check_consistency(c: dict) -> None:
         raise CaseError(f"impactors.masses: needs one mass per interior node of {collar_name} "
                         f"({n_st}), got {len(masses)}")
     sim = c["simulation"]
+    check_duration(sim["duration"], sim["save_rate"])
     if sim["window"] > sim["duration"]:
         raise CaseError(f"simulation.window: {sim['window']} s is longer than simulation.duration {sim['duration']} s")
     sup = c["supports"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from . import _config  # noqa: F401  (float64)
@@ -25,8 +26,13 @@ def _case_args(p):
 
 
 def _positive_range(lo, hi, flag):
-    if not (lo >= 0 and hi > lo):
-        raise UsageError(f"{flag}: need 0 <= LO < HI, got {lo} {hi}")
+    if not (lo >= 0 and hi > lo and math.isfinite(hi)):
+        raise UsageError(f"{flag}: need 0 <= LO < HI, both finite, got {lo} {hi}")
+
+
+def _speed(rpm, flag):
+    if rpm is not None and not (math.isfinite(rpm) and rpm >= 0):
+        raise UsageError(f"{flag}: must be finite and not negative, got {rpm}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -130,6 +136,7 @@ def cmd_modes(args):
     from .reports import modal_analysis
 
     _positive_range(*args.rpm_range, "--rpm-range")
+    _speed(args.rpm, "--rpm")
     if args.count < 1:
         raise UsageError(f"--count: must be at least 1, got {args.count}")
     loaded = _load(args)
@@ -199,12 +206,10 @@ def cmd_campbell(args):
 def cmd_simulate(args):
     from pathlib import Path
 
-    from .casefile import build, load_case_dict, to_toml
+    from .casefile import build, check_duration, load_case_dict, to_toml
     from .metrics import summary
     from .simulate import check, simulate
 
-    if args.duration is not None and not args.duration > 0:
-        raise UsageError(f"--duration: must be positive, got {args.duration}")
     if args.plot and not args.out:
         raise UsageError("--plot needs --out DIR")
     if args.random_start is not None and args.random_start < 0:
@@ -213,7 +218,8 @@ def cmd_simulate(args):
         raise UsageError("--seed: only with --random-start I")
     resolved = load_case_dict(args.case, args.overrides)
     if args.duration is not None:
-        resolved["simulation"]["duration"] = args.duration
+        resolved["simulation"]["duration"] = check_duration(args.duration, resolved["simulation"]["save_rate"],
+                                                            "--duration")
         resolved["simulation"]["window"] = min(resolved["simulation"]["window"], args.duration)
     case = build(resolved)
     y0, start = None, {"impactors": "case"}

@@ -139,6 +139,16 @@ def check_corners(raw: dict, axes: Sequence[Axis]) -> None:
             raise SweepError(f"--grid: the design {at} is invalid: {e}") from None
 
 
+def check_run_duration(duration, save_rate: float) -> float:
+    """A sweep's ``--duration`` as a float, or a `SweepError` (`drilljax.casefile.check_duration`)."""
+    from .casefile import CaseError, check_duration
+
+    try:
+        return check_duration(duration, save_rate, "--duration")
+    except CaseError as e:
+        raise SweepError(str(e)) from None
+
+
 def prepare(source, overrides: Sequence[str], grid: Sequence[str], duration: float | None = None):
     """What the CLI needs from its arguments: ``(case, axes, case_toml)``. Reads the case with
     its ``KEY=VALUE`` overrides, sets ``simulation.duration`` (shortening the window to fit),
@@ -151,11 +161,10 @@ def prepare(source, overrides: Sequence[str], grid: Sequence[str], duration: flo
     for o in overrides:
         raw = apply_override(raw, o)
     if duration is not None:
-        if not duration > 0:
-            raise SweepError(f"--duration: must be positive, got {duration}")
-        window = resolve(raw)["simulation"]["window"]
-        raw = {**raw, "simulation": {**raw.get("simulation", {}), "duration": float(duration),
-                                     "window": min(window, float(duration))}}
+        sim = resolve(raw)["simulation"]
+        duration = check_run_duration(duration, sim["save_rate"])
+        raw = {**raw, "simulation": {**raw.get("simulation", {}), "duration": duration,
+                                     "window": min(sim["window"], duration)}}
     resolved = resolve(raw)
     case = build(resolved)
     axes = [check_axis(case, a) for a in axes]

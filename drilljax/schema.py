@@ -91,7 +91,8 @@ SCHEMA: dict = {
         "point": Key("str", "-", "Named point where the unbalance force acts.", "D"),
     },
     "simulation": {
-        "duration": Key("float", "s", "Simulated time.", 10.0, "positive"),
+        "duration": Key("float", "s", "Simulated time; its output grid (duration x save_rate) holds at most 1e7 "
+                        "samples.", 10.0, "positive"),
         "window": Key("float", "s", "Final window over which summary metrics are taken.", 2.0, "positive"),
         "save_rate": Key("float", "Hz", "Output samples per second.", 1000.0, "positive"),
         "rtol": Key("float", "-", "Relative tolerance of the adaptive step controller.", 1e-6, "positive"),

@@ -17,6 +17,7 @@ from jax.flatten_util import ravel_pytree
 from jaxtyping import Array, Float
 
 from .case import Case
+from .casefile import check_duration
 from .dynamics import State, VectorField, build_vector_field, initial_state
 
 SOLVERS = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8, "bosh3": diffrax.Bosh3}
@@ -93,8 +94,10 @@ def solve(vf: VectorField, y0: State, t0: float, t1: float, ts, *, rtol: float, 
 
 
 def time_grid(case: Case, duration: float | None = None, window_only: bool = False) -> np.ndarray:
-    """Output times: ``save_rate`` Hz over the run, or only over its final window."""
-    T = case.simulation.duration if duration is None else duration
+    """Output times: ``save_rate`` Hz over the run, or only over its final window.
+    An unusable `duration` raises `drilljax.casefile.CaseError` (`check_duration`)."""
+    T = case.simulation.duration if duration is None else check_duration(duration, case.simulation.save_rate,
+                                                                         "duration")
     n = int(round(T * case.simulation.save_rate)) + 1
     ts = np.linspace(0.0, T, n)
     if window_only:

@@ -70,7 +70,7 @@ from . import _config  # noqa: F401  (float64)
 from .case import Case, replace
 from .checkpoint import _checkpoint_chunk, _open_checkpoint, _save_chunk, case_hash, checkpoint_dir
 from .ensemble import ensemble_keys
-from .grid import Axis, SweepError, _as_axes, check_axis, check_corners, parse_grid, prepare
+from .grid import Axis, SweepError, _as_axes, check_axis, check_corners, check_run_duration, parse_grid, prepare
 
 __all__ = ["Axis", "METHODS", "STATUS_OK", "STATUS_NONFINITE", "STATUS_NOT_OK", "STATUS_UNSTABLE", "SweepError",
            "batch_function", "case_hash", "check_axis", "check_corners", "checkpoint_dir", "chunk_layout",
@@ -295,9 +295,8 @@ def sweep(case: Case, grid, *, ensemble: int | None = None, seed: int = 0, metho
     if chunk is not None and (int(chunk) != chunk or chunk < 1):
         raise SweepError(f"--chunk: must be a positive integer, got {chunk}")
     if duration is not None:
-        if not duration > 0:
-            raise SweepError(f"--duration: must be positive, got {duration}")
         sim = case.simulation
+        duration = check_run_duration(duration, sim.save_rate)
         case = eqx.tree_at(lambda c: c.simulation, case,
                            dataclasses.replace(sim, duration=float(duration), window=min(sim.window, float(duration))))
     random_start = ensemble is not None

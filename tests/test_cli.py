@@ -32,6 +32,8 @@ BAD_OVERRIDES = [
     ("sections.drill_pipe.elements=2.5", "sections.drill_pipe.elements"),
     ("operation.condition=hovering", "operation.condition"),
     ("supports.lateral_pins=['Z']", "supports.lateral_pins"),
+    ("simulation.duration=1e300", "simulation.duration"),  # 1e303 output samples at 1 kHz
+    ("simulation.duration=inf", "simulation.duration"),
 ]
 
 
@@ -98,6 +100,10 @@ def test_bad_command_line(capsys):
     assert_one_line_error(*run(capsys, "modes", "rob", "--rpm-range", "130", "100"), "--rpm-range")
     assert_one_line_error(*run(capsys, "modes", "rob", "--set", "novalue"), "novalue")
     assert_one_line_error(*run(capsys, "modes", "rob", "--count", "0"), "--count")
+    for rpm in ("nan", "inf", "-5"):
+        assert_one_line_error(*run(capsys, "modes", "rob", "--rpm", rpm), "--rpm")
+    assert_one_line_error(*run(capsys, "modes", "rob", "--rpm-range", "0", "inf"), "--rpm-range")
+    assert_one_line_error(*run(capsys, "campbell", "rob", "--rpm-range", "nan", "100"), "--rpm-range")
     assert_one_line_error(*run(capsys, "frobnicate"), "frobnicate")
 
 

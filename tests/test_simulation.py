@@ -209,7 +209,7 @@ def test_simulate_bad_input(tmp_path, capsys, override, key):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("duration", ["0", "-1"])
+@pytest.mark.parametrize("duration", ["0", "-1", "nan", "inf", "1e300"])  # 1e300 s: 1e303 output samples
 def test_simulate_bad_duration(tmp_path, capsys, duration):
     from drilljax.cli import main
 

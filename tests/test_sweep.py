@@ -261,6 +261,8 @@ BAD = [
     (["--grid", "operation.rpm=80:100:3", "--ensemble", "0"], "--ensemble"),
     (["--grid", "operation.rpm=80:100:3", "--chunk", "0"], "--chunk"),
     (["--grid", "operation.rpm=80:100:3", "--duration", "-1"], "--duration"),
+    (["--grid", "operation.rpm=80:100:3", "--duration", "inf"], "--duration"),
+    (["--grid", "operation.rpm=80:100:3", "--duration", "1e300"], "--duration"),  # 1e303 samples
     (["--grid", "operation.rpm=80:100:3", "--set", "no_such=1"], "no_such"),
     (["--grid", "operation.rpm=80:100:3", "--method", "magic"], "--method"),
     ([], "--grid"),
