@@ -233,7 +233,6 @@ def _check_consistency(c: dict) -> None:
         raise CaseError(f"impactors.masses: needs one mass per interior node of {collar_name} "
                         f"({n_st}), got {len(masses)}")
     sim = c["simulation"]
-    check_duration(sim["duration"], sim["save_rate"])
     if sim["window"] > sim["duration"]:
         raise CaseError(f"simulation.window: {sim['window']} s is longer than simulation.duration {sim['duration']} s")
     sup = c["supports"]
@@ -270,7 +269,8 @@ def node_of_points(c: dict) -> dict[str, int]:
 
 
 def build(c: dict) -> Case:
-    """The `Case` pytree of a resolved case dict."""
+    """The `Case` pytree of a resolved case dict (its run's output grid checked by `check_duration`)."""
+    check_duration(c["simulation"]["duration"], c["simulation"]["save_rate"])
     f = lambda v: jnp.asarray(v, dtype=jnp.float64)  # noqa: E731
     sections = tuple(
         Section(**{k: f(v) for k, v in s.items() if k != "elements"}, elements=s["elements"], name=name)

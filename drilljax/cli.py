@@ -112,13 +112,15 @@ def _load(args):
 
 
 def cmd_case(args):
-    from .casefile import builtin_cases, load_case_dict, read_case_dict, to_toml
+    from .casefile import build, builtin_cases, load_case_dict, read_case_dict, to_toml
 
     if args.case_command == "list":
         for name in builtin_cases():
             print(f"{name:10s} {read_case_dict(name).get('description', '')}")
     else:
-        sys.stdout.write(to_toml(load_case_dict(args.case, args.overrides)))
+        resolved = load_case_dict(args.case, args.overrides)
+        build(resolved)  # every check a run makes, before anything is printed
+        sys.stdout.write(to_toml(resolved))
 
 
 def _point_depths(case):

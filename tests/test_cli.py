@@ -58,6 +58,11 @@ def test_bad_override_cli(capsys, override, key):
     assert_one_line_error(*run(capsys, "modes", "rob", "--set", override), key)
 
 
+def test_case_show_checks_what_a_run_checks(capsys):
+    assert_one_line_error(*run(capsys, "case", "show", "da", "--set", "simulation.duration=1e300"),
+                          "simulation.duration")
+
+
 @pytest.mark.parametrize("override,key", BAD_OVERRIDES)
 def test_bad_override_load_case(override, key):
     with pytest.raises(CaseError) as e:
