@@ -164,7 +164,11 @@ def cmd_modes(args):
     for i, e in enumerate(res["modes"]):
         kind = e["kind"] + (f" {e['whirl']}" if e["whirl"] else "")
         print(f"{i:3d} {e['frequency_hz']:10.4f} {e['eigenvalue'][0]:10.4f} {e['eigenvalue'][1]:11.4f} "
-              f"{e['damping_ratio']:8.4f}  {kind}" + ("  UNSTABLE" if e["eigenvalue"][0] > 0 else ""))
+              f"{e['damping_ratio']:8.4f}  {kind}" + ("  UNSTABLE" if e["unstable"] else ""))
+    ls = res["least_stable"]
+    print(f"least stable root: re {ls['eigenvalue'][0]:+.4f} 1/s, im {ls['eigenvalue'][1]:.4f} rad/s"
+          + ("" if ls["oscillatory"] else " (not oscillatory: a divergence if re > 0)")
+          + (": stable" if ls["stable"] else ": UNSTABLE"))
     print(f"critical speeds in {args.rpm_range[0]:g}-{args.rpm_range[1]:g} rpm:")
     for e in res["critical_speeds"]:
         print(f"  {e['rpm']:9.2f} rpm  {e['kind']}" + (f" {e['whirl']}" if e["whirl"] else ""))

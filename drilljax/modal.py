@@ -193,13 +193,16 @@ class Modes(eqx.Module):
     Of the ``2n`` roots, the ``n`` with the smallest positive imaginary part come
     first (one per oscillatory mode); where overdamped roots (damping ratio of
     at least `OVERDAMPED_RATIO`) exist the tail is padded with roots whose `valid`
-    flag is false.
+    flag is false. `least_stable` is the root with the largest real part among all
+    ``2n``, oscillatory or not, so that a divergence (a real positive root, e.g. a string
+    buckled by its weight on bit) is not lost with the overdamped roots.
     """
 
     eigenvalues: Complex[Array, " n"]  # rad/s, lambda = sigma + i omega_d
     fractions: Float[Array, "n 3"]  # share of lateral, torsional, axial motion
     forward: Float[Array, " n"]  # share of forward-whirl motion in the lateral part
     shapes: Complex[Array, "n dof"]  # physical DOF amplitudes (all DOFs, constrained = 0)
+    least_stable: Complex[Array, ""]  # rad/s, the root of largest real part (of all 2n)
 
     @property
     def frequency_hz(self):
@@ -285,6 +288,7 @@ def _complex_modes(case, rpm, method, n_lateral, n_torsional, n_axial) -> Modes:
     # jnp.linalg.eig refuses any derivative once eigenvectors are computed; opt in so that
     # grad of the (simple) eigenvalues works, as documented above.
     lam, Z = jax.lax.linalg.eig(A, compute_left_eigenvectors=False, enable_eigvec_derivs=True)
+    least_stable = lam[jnp.argmax(jnp.real(lam))]
     # Keep one of each conjugate pair, by frequency; overdamped (real) roots and
     # the conjugates sort last and are marked by a non-positive frequency.
     key = jnp.where(_oscillatory(lam), jnp.imag(lam), jnp.inf)
@@ -305,7 +309,7 @@ def _complex_modes(case, rpm, method, n_lateral, n_torsional, n_axial) -> Modes:
     forward = fwd / jnp.maximum(fwd + bwd, 1e-300)
     n_dof = NODE_DOFS * case.n_nodes
     shapes = jnp.zeros((x.shape[0], n_dof), dtype=x.dtype).at[:, free].set(x)
-    return Modes(eigenvalues=lam, fractions=frac, forward=forward, shapes=shapes)
+    return Modes(eigenvalues=lam, fractions=frac, forward=forward, shapes=shapes, least_stable=least_stable)
 
 
 def b_pos(grp: np.ndarray, g: int) -> np.ndarray:

@@ -8,7 +8,7 @@ import numpy as np
 
 from .assembly import NODE_DOFS, PHI, V, W, node_depths
 from .case import Case
-from .modal import KINDS, RPM, Modes, _critical, blocks, complex_modes
+from .modal import KINDS, RPM, Modes, _critical, _oscillatory, blocks, complex_modes
 
 
 def _normalise(a: np.ndarray) -> list[float]:
@@ -39,6 +39,22 @@ def mode_shape(case: Case, x: np.ndarray, forward: bool = True) -> dict:
     )
 
 
+UNSTABLE_TOL = 1e-9  # a root is unstable if its real part exceeds this fraction of its modulus (round-off)
+
+
+def is_unstable(lam: complex) -> bool:
+    """True for a root in the right half-plane by more than round-off (`UNSTABLE_TOL`)."""
+    return bool(lam.real > UNSTABLE_TOL * abs(lam))
+
+
+def least_stable_report(modes: Modes) -> dict:
+    """The root of largest real part of all (`Modes.least_stable`), whether it oscillates
+    (a real root is a divergence, e.g. buckling) and whether the system is stable."""
+    lam = complex(np.asarray(modes.least_stable))
+    return dict(eigenvalue=[lam.real, lam.imag], oscillatory=bool(np.asarray(_oscillatory(jnp.asarray(lam)))),
+                stable=not is_unstable(lam))
+
+
 def modes_report(case: Case, modes: Modes, count: int, shapes: bool = False) -> list[dict]:
     lam = np.asarray(modes.eigenvalues)
     valid = np.asarray(modes.valid)
@@ -52,6 +68,7 @@ def modes_report(case: Case, modes: Modes, count: int, shapes: bool = False) -> 
             frequency_hz=float(lam[i].imag / (2 * np.pi)),
             eigenvalue=[float(lam[i].real), float(lam[i].imag)],
             damping_ratio=float(-lam[i].real / abs(lam[i])),
+            unstable=is_unstable(complex(lam[i])),
             kind=kind,
             whirl=whirl,
         )
@@ -98,6 +115,7 @@ def modal_analysis(case: Case, rpm=None, count: int = 20, shapes: bool = False,
         case=case.name,
         rpm=rpm,
         modes=modes_report(case, modes, count, shapes),
+        least_stable=least_stable_report(modes),
         critical_speeds=critical_speeds_report(case, *rpm_range, shapes=shapes, critical=critical),
     )
 

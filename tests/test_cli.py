@@ -101,6 +101,52 @@ def test_invalid_case_file(capsys, tmp_path):
     assert_one_line_error(*run(capsys, "case", "show", str(path)), "sections.drill_collar.elements")
 
 
+def test_weight_on_bit_is_at_most_the_string_weight(capsys, tmp_path):
+    """A hung string cannot be pushed from the top: drilling ahead, the weight on bit is at most
+    the weight of everything below the top drive (`string_weight`, which is the top tension
+    of `axial_tension` plus the weight on bit, here also with a lumped mass)."""
+    from drilljax.assembly import axial_tension
+    from drilljax.casefile import load_case_dict, string_weight
+
+    raw = tomllib.loads(drilljax.casefile.to_toml(drilljax.load_case_dict("da")))
+    raw["lumped_masses"] = [dict(point="D", mass=120.0)]
+    path = tmp_path / "heavy.toml"
+    path.write_text(tomli_w.dumps(raw))
+    for source in ("da", "da-long", str(path)):
+        case, weight = drilljax.load_case(source), string_weight(load_case_dict(source))
+        np.testing.assert_allclose(float(axial_tension(case)[0][0]) + float(case.operation.wob), weight, rtol=1e-12)
+    weight = string_weight(load_case_dict("da"))
+    assert string_weight(load_case_dict(str(path))) == pytest.approx(weight + 120.0 * 9.81, rel=1e-12)
+    drilljax.load_case("da", [f"operation.wob={0.99 * weight}"])
+    assert_one_line_error(*run(capsys, "simulate", "da", "--set", f"operation.wob={1.01 * weight}"), "operation.wob")
+    drilljax.load_case("rob", [f"operation.wob={1.01 * weight}"])  # off bottom the bit carries nothing
+
+
+def test_a_buckled_string_is_reported_unstable(capsys):
+    """At 40 kN on bit the drill pipe of `da` is compressed past buckling (a negative lateral
+    eigenvalue of the non-rotating string). Its root is real and positive, a divergence, which
+    the table of oscillatory modes cannot show: `least_stable` (of all roots) does, and it
+    agrees between the reduced and the full eigenproblem."""
+    case = drilljax.load_case("da", ["operation.wob=40000.0"])
+    assert float(drilljax.natural_frequencies(case)["lateral"][0]) < 0
+    rc, out, err = run(capsys, "modes", "da", "--json", "--set", "operation.wob=40000.0")
+    assert rc == 0
+    res = json.loads(out)
+    ls = res["least_stable"]
+    assert ls["stable"] is False and ls["oscillatory"] is False
+    assert ls["eigenvalue"][0] > 0.1 and abs(ls["eigenvalue"][1]) < 1e-3 * ls["eigenvalue"][0]
+    assert not any(m["unstable"] for m in res["modes"])  # every oscillatory mode is damped
+    full = complex(drilljax.complex_modes(case, method="full").least_stable)
+    assert full.real == pytest.approx(ls["eigenvalue"][0], rel=1e-3)
+    # At the paper's 20.6 kN the string is stable; with Kxy = 7 kN/m the least stable root is
+    # the collar's forward whirl mode of the table.
+    assert drilljax.modal_analysis(drilljax.load_case("da"))["least_stable"]["stable"] is True
+    kxy = drilljax.modal_analysis(drilljax.load_case("da", ["cross_coupling.kxy=7000.0"]), 93.0, count=40)
+    unstable = [m for m in kxy["modes"] if m["unstable"]]
+    assert len(unstable) == 1 and unstable[0]["eigenvalue"] == kxy["least_stable"]["eigenvalue"]
+    assert kxy["least_stable"]["oscillatory"] is True
+
+
 def test_bad_command_line(capsys):
     assert_one_line_error(*run(capsys, "modes", "rob", "--rpm-range", "130", "100"), "--rpm-range")
     assert_one_line_error(*run(capsys, "modes", "rob", "--set", "novalue"), "novalue")
@@ -140,14 +186,17 @@ def test_modes_json(capsys, rob):
     assert rc == 0 and err == ""
     assert len(out.strip().splitlines()) == 1
     res = json.loads(out)
-    assert set(res) == {"case", "rpm", "modes", "critical_speeds", "attached_impactors"}
+    assert set(res) == {"case", "rpm", "modes", "critical_speeds", "attached_impactors", "least_stable"}
+    assert res["least_stable"]["stable"] is True and res["least_stable"]["eigenvalue"][0] < 1e-9 * np.hypot(
+        *res["least_stable"]["eigenvalue"])  # undamped modes sit on the axis up to round-off
     assert res["case"] == "rob" and res["rpm"] == 119.0 and res["attached_impactors"] is False
     modes = res["modes"]
     assert len(modes) == 20
     freqs = [m["frequency_hz"] for m in modes]
     assert freqs == sorted(freqs) and freqs[0] > 0
     for m in modes:
-        assert set(m) == {"frequency_hz", "eigenvalue", "damping_ratio", "kind", "whirl"}
+        assert set(m) == {"frequency_hz", "eigenvalue", "damping_ratio", "unstable", "kind", "whirl"}
+        assert m["unstable"] is False
         re, im = m["eigenvalue"]
         assert im == pytest.approx(2 * np.pi * m["frequency_hz"], rel=1e-12)
         assert m["damping_ratio"] == pytest.approx(-re / np.hypot(re, im), rel=1e-12)
