@@ -144,6 +144,8 @@ def _bound(key, check, v):
         raise CaseError(f"{key}: must be positive, got {v}")
     if check == "nonnegative" and not v >= 0:
         raise CaseError(f"{key}: must not be negative, got {v}")
+    if check == "tolerance" and not 0 < v < 1:
+        raise CaseError(f"{key}: must lie in (0, 1), got {v}")
     if check == "fraction" and not 0 <= v <= 1:
         raise CaseError(f"{key}: must lie in [0, 1], got {v}")
     if check == "poisson" and not 0 <= v < 0.5:

@@ -15,7 +15,7 @@ class Key:
     unit: str
     doc: str
     default: object = None
-    check: str | None = None  # "positive" | "nonnegative" | "fraction" | None
+    check: str | None = None  # "positive" | "nonnegative" | "fraction" | "tolerance" | "poisson" | None
     choices: tuple[str, ...] = ()
 
 
@@ -95,7 +95,7 @@ SCHEMA: dict = {
                         "samples.", 10.0, "positive"),
         "window": Key("float", "s", "Final window over which summary metrics are taken.", 2.0, "positive"),
         "save_rate": Key("float", "Hz", "Output samples per second.", 1000.0, "positive"),
-        "rtol": Key("float", "-", "Relative tolerance of the adaptive step controller.", 1e-6, "positive"),
+        "rtol": Key("float", "-", "Relative tolerance of the adaptive step controller, in (0, 1).", 1e-6, "tolerance"),
         "atol": Key("float", "-", "Absolute tolerance (on modal coordinates, m and m/s).", 1e-9, "positive"),
         "max_steps": Key("int", "-", "Step budget; a solve that exhausts it fails with a result code.", 2_000_000, "positive"),
         "solver": Key("choice", "-", "Runge-Kutta scheme (diffrax).", "tsit5", choices=("tsit5", "dopri5", "dopri8", "bosh3")),

@@ -34,6 +34,8 @@ BAD_OVERRIDES = [
     ("supports.lateral_pins=['Z']", "supports.lateral_pins"),
     ("simulation.duration=1e300", "simulation.duration"),  # 1e303 output samples at 1 kHz
     ("simulation.duration=inf", "simulation.duration"),
+    ("simulation.rtol=5", "simulation.rtol"),
+    ("simulation.rtol=0", "simulation.rtol"),
 ]
 
 
