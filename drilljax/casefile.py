@@ -227,16 +227,6 @@ def check_duration(duration, save_rate: float, key: str = "simulation.duration")
     return d
 
 
-def string_weight(c: dict) -> float:
-    """Weight (N) of everything the top drive holds in a resolved case dict: the sections,
-    impactors, torsional damper and lumped masses (`drilljax.assembly.axial_tension` at the top
-    plus the weight on bit)."""
-    beams = sum(s["density"] * math.pi / 4 * (s["outer_diameter"] ** 2 - s["inner_diameter"] ** 2) * s["length"]
-                for s in c["sections"].values())
-    hung = sum(c["impactors"]["masses"]) + c["torsional_damper"]["mass"] + sum(m["mass"] for m in c["lumped_masses"])
-    return c["gravity"] * (beams + hung)
-
-
 def _check_consistency(c: dict) -> None:
     collar_name, collar = list(c["sections"].items())[-1]
     n_st = collar["elements"] - 1
@@ -249,9 +239,6 @@ def _check_consistency(c: dict) -> None:
         raise CaseError(f"simulation.window: {sim['window']} s is longer than simulation.duration {sim['duration']} s")
     sup = c["supports"]
     da = c["operation"]["condition"] == "da"
-    if da and c["operation"]["wob"] > (weight := string_weight(c)):
-        raise CaseError(f"operation.wob: {c['operation']['wob']:g} N is more than the weight of the whole string, "
-                        f"{weight:.6g} N: the top would have to push the string down")
     if sup["lateral_pins"] is None:
         sup["lateral_pins"] = ["A", "B"] if da else []
     if sup["bit_axial_fixed"] is None:

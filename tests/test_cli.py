@@ -103,27 +103,6 @@ def test_invalid_case_file(capsys, tmp_path):
     assert_one_line_error(*run(capsys, "case", "show", str(path)), "sections.drill_collar.elements")
 
 
-def test_weight_on_bit_is_at_most_the_string_weight(capsys, tmp_path):
-    """A hung string cannot be pushed from the top: drilling ahead, the weight on bit is at most
-    the weight of everything below the top drive (`string_weight`, which is the top tension
-    of `axial_tension` plus the weight on bit, here also with a lumped mass)."""
-    from drilljax.assembly import axial_tension
-    from drilljax.casefile import load_case_dict, string_weight
-
-    raw = tomllib.loads(drilljax.casefile.to_toml(drilljax.load_case_dict("da")))
-    raw["lumped_masses"] = [dict(point="D", mass=120.0)]
-    path = tmp_path / "heavy.toml"
-    path.write_text(tomli_w.dumps(raw))
-    for source in ("da", "da-long", str(path)):
-        case, weight = drilljax.load_case(source), string_weight(load_case_dict(source))
-        np.testing.assert_allclose(float(axial_tension(case)[0][0]) + float(case.operation.wob), weight, rtol=1e-12)
-    weight = string_weight(load_case_dict("da"))
-    assert string_weight(load_case_dict(str(path))) == pytest.approx(weight + 120.0 * 9.81, rel=1e-12)
-    drilljax.load_case("da", [f"operation.wob={0.99 * weight}"])
-    assert_one_line_error(*run(capsys, "simulate", "da", "--set", f"operation.wob={1.01 * weight}"), "operation.wob")
-    drilljax.load_case("rob", [f"operation.wob={1.01 * weight}"])  # off bottom the bit carries nothing
-
-
 def test_a_buckled_string_is_reported_unstable(capsys):
     """At 40 kN on bit the drill pipe of `da` is compressed past buckling (a negative lateral
     eigenvalue of the non-rotating string). Its root is real and positive, a divergence, which
