@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 
 from . import _config  # noqa: F401  (float64)
@@ -33,6 +34,23 @@ def _positive_range(lo, hi, flag):
 def _speed(rpm, flag):
     if rpm is not None and not (math.isfinite(rpm) and rpm >= 0):
         raise UsageError(f"{flag}: must be finite and not negative, got {rpm}")
+
+
+def _check_output(path, flag, *, folder: bool):
+    """Fail before any work if `path` (a folder, or a file) cannot be written: a file where a
+    folder is asked for or the reverse, or no writable folder to create it in."""
+    from pathlib import Path
+
+    p = Path(path)
+    if p.exists() and p.is_dir() != folder:
+        raise UsageError(f"{flag}: {p} exists and is {'not ' if folder else ''}a folder")
+    anc = p.parent
+    while not anc.exists():
+        anc = anc.parent
+    if not anc.is_dir():
+        raise UsageError(f"{flag}: {anc} is not a folder, so {p} cannot be created")
+    if not os.access(anc, os.W_OK | os.X_OK):
+        raise UsageError(f"{flag}: cannot write in {anc}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -139,6 +157,8 @@ def cmd_modes(args):
 
     _positive_range(*args.rpm_range, "--rpm-range")
     _speed(args.rpm, "--rpm")
+    if args.plot:
+        _check_output(args.plot, "--plot", folder=False)
     if args.count < 1:
         raise UsageError(f"--count: must be at least 1, got {args.count}")
     loaded = _load(args)
@@ -182,6 +202,8 @@ def cmd_campbell(args):
     from .reports import critical_speeds_report
 
     _positive_range(*args.rpm_range, "--rpm-range")
+    if args.plot:
+        _check_output(args.plot, "--plot", folder=False)
     if args.points < 2 or args.count < 1:
         raise UsageError("--points must be at least 2 and --count at least 1")
     case = _load(args)
@@ -218,6 +240,8 @@ def cmd_simulate(args):
 
     if args.plot and not args.out:
         raise UsageError("--plot needs --out DIR")
+    if args.out:
+        _check_output(args.out, "--out", folder=True)
     if args.random_start is not None and args.random_start < 0:
         raise UsageError(f"--random-start: must be a start index >= 0, got {args.random_start}")
     if args.seed is not None and args.random_start is None:
@@ -265,6 +289,7 @@ def cmd_sweep(args):
 
     from .sweep import SweepError, checkpoint_dir, prepare, summary_line, sweep
 
+    _check_output(args.out, "--out", folder=False)
     flags = [f"--{k}={v}" for k, v in (("ensemble", args.ensemble), ("seed", args.ensemble and args.seed),
                                         ("duration", args.duration), ("chunk", args.chunk)) if v]
     command = shlex.join(["drilljax", "sweep", args.case, *(f"--set={o}" for o in args.overrides),
@@ -287,6 +312,7 @@ def cmd_sweep(args):
 def cmd_reproduce(args):
     from .reproduce import reproduce
 
+    _check_output(args.out, "--out", folder=True)
     table = reproduce(args.out, quick=args.quick, progress=not args.json)
     if args.json:
         print(json.dumps(table))

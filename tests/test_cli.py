@@ -128,6 +128,26 @@ def test_a_buckled_string_is_reported_unstable(capsys):
     assert kxy["least_stable"]["oscillatory"] is True
 
 
+def test_unusable_output_paths_fail_before_any_work(capsys, tmp_path):
+    """A file where a folder is asked for (or the reverse), or a path under a file: one line,
+    exit 2, before anything is computed, and nothing written."""
+    afile, adir = tmp_path / "afile", tmp_path / "adir"
+    afile.write_text("x")
+    adir.mkdir()
+    for argv, flag in [
+        (("simulate", "rob", "--out", str(afile)), "--out"),
+        (("simulate", "rob", "--out", str(afile / "run")), "--out"),
+        (("sweep", "rob", "--grid", "operation.rpm=100,110", "--out", str(adir)), "--out"),
+        (("sweep", "rob", "--grid", "operation.rpm=100,110", "--out", str(afile / "x.nc")), "--out"),
+        (("reproduce", "--quick", "--out", str(afile)), "--out"),
+        (("modes", "rob", "--plot", str(adir)), "--plot"),
+        (("campbell", "rob", "--rpm-range", "0", "100", "--plot", str(afile / "c.png")), "--plot"),
+    ]:
+        assert_one_line_error(*run(capsys, *argv), flag)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["adir", "afile"]
+    assert list(adir.iterdir()) == [] and afile.read_text() == "x"
+
+
 def test_bad_command_line(capsys):
     assert_one_line_error(*run(capsys, "modes", "rob", "--rpm-range", "130", "100"), "--rpm-range")
     assert_one_line_error(*run(capsys, "modes", "rob", "--set", "novalue"), "novalue")
