@@ -44,7 +44,7 @@ def _check_output(path, flag, *, folder: bool):
     p = Path(path)
     if p.exists() and p.is_dir() != folder:
         raise UsageError(f"{flag}: {p} exists and is {'not ' if folder else ''}a folder")
-    anc = p.parent
+    anc = p if folder and p.exists() else p.parent  # where the first new entry is made
     while not anc.exists():
         anc = anc.parent
     if not anc.is_dir():
