@@ -114,9 +114,9 @@ def simulate(case: Case, duration: float | None = None, *, y0: State | None = No
 
     **Returns:** a `Result`; check ``result.ok`` (or call `check`) before use.
     """
+    ts = time_grid(case, duration, window_only)  # first: an unusable duration fails before any work
     vf = build_vector_field(case)
     y0 = initial_state(vf, case.simulation.start) if y0 is None else y0
-    ts = time_grid(case, duration, window_only)
     sim = case.simulation
     t1 = float(case.simulation.duration if duration is None else duration)
     sol = solve(vf, y0, 0.0, t1, jnp.asarray(ts), rtol=sim.rtol, atol=sim.atol,

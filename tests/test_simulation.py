@@ -1,5 +1,7 @@
 """The nonlinear simulator: energy, dissipation balance, stick-slip, dampers, jit/vmap/grad."""
 
+import re
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -207,6 +209,20 @@ def test_simulate_bad_input(tmp_path, capsys, override, key):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and key in err[0]
     assert not out.exists()
+
+
+def test_api_rejects_an_unusable_duration():
+    """`simulate(case, duration)` checks the duration as the CLI does (`check_duration`), before any work."""
+    from drilljax.casefile import CaseError, check_duration
+    from drilljax.simulate import simulate, time_grid
+
+    case = drilljax.load_case("rob")
+    for bad, message in [(float("inf"), "must be finite"), (0.0, "must be positive"), (1e300, "output samples")]:
+        with pytest.raises(CaseError, match=f"duration: .*{message}"):
+            simulate(case, bad)
+    assert len(time_grid(case, 0.5)) == 501 and check_duration(0.5, 1000.0) == 0.5
+    with pytest.raises(CaseError, match=re.escape("--duration: 20000 s at simulation.save_rate = 1000 Hz is 2e+07")):
+        check_duration(2e4, 1000.0, "--duration")
 
 
 @pytest.mark.parametrize("duration", ["0", "-1", "nan", "inf", "1e300"])  # 1e300 s: 1e303 output samples
