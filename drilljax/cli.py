@@ -264,6 +264,11 @@ def cmd_simulate(args):
         start = {"impactors": "random", "index": args.random_start, "seed": seed, "spread": DEFAULT_SPREAD}
     result = check(simulate(case, y0=y0, progress=not (args.no_progress or args.json)))
     summ = summary(case, result) | {"start": start}
+    if summ["buckled"]:
+        print(f"drilljax: warning: the string is buckled under operation.wob = {float(case.operation.wob):g} N "
+              f"(lowest non-rotating lateral eigenvalue {summ['lowest_lateral_eigenvalue']:.3g} rad^2/s^2 < 0): "
+              "its lateral motion diverges, and drilljax models no borehole wall to stop it; "
+              "`drilljax modes` reports the divergence rate", file=sys.stderr)
     if args.out:
         from .plots import simulation_overview
         from .results import save_dataset, to_dataset, write_atomic

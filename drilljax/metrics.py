@@ -99,7 +99,8 @@ def impacts(result: Result):
 
 def summary(case: Case, result: Result) -> dict:
     """JSON-ready summary (host values): amplitudes (mm), bit speed (rpm), stick-slip, impacts,
-    impact rate (1/s per impactor), contact fraction."""
+    impact rate (1/s per impactor), contact fraction, and whether the string is buckled
+    (`Result.buckled`: its lateral motion then diverges, whatever the dampers)."""
     lo, hi, mean = (float(x) / RPM for x in bit_speed_stats(case, result))
     top = float(case.operation.rpm)
     sim = case.simulation
@@ -115,4 +116,6 @@ def summary(case: Case, result: Result) -> dict:
         peak_contact_force_n=float(jnp.max(result.outputs["contact_force"], initial=0.0)),
         steps=int(result.steps),
         ok=bool(result.ok),
+        buckled=bool(result.buckled),
+        lowest_lateral_eigenvalue=float(result.lowest_lateral_eigenvalue),
     )

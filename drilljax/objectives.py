@@ -102,7 +102,7 @@ def objective(name: str, point: str = "D") -> Objective:
 def metric_arrays(case: Case, result: Result) -> dict:
     """Every metric of a run as jax scalars (SI units): whirl peak and RMS at B, C, D,
     bit speed min/max/mean (rad/s), stick-slip severity, peak contact force, impact rate,
-    contact fraction, steps, result code."""
+    contact fraction, steps, result code, and whether the string is buckled (`Result.buckled`)."""
     out = {}
     for p in point_rows(case, result, REPORTED_POINTS):
         out[f"amplitude_{p}"] = amplitude(case, result, p)
@@ -111,13 +111,13 @@ def metric_arrays(case: Case, result: Result) -> dict:
     out.update(bit_speed_min=lo, bit_speed_max=hi, bit_speed_mean=mean,
                stick_slip=_stick_slip(case, result), contact_force_peak=_contact_peak(case, result),
                impact_rate=impact_rate(case, result), contact_fraction=contact_fraction(case, result),
-               steps=result.steps, result=result.result)
+               steps=result.steps, result=result.result, buckled=result.buckled)
     return out
 
 
 METRIC_UNITS = {"amplitude": "m", "rms": "m", "bit_speed_min": "rad/s", "bit_speed_max": "rad/s",
                 "bit_speed_mean": "rad/s", "stick_slip": "1", "contact_force_peak": "N", "impact_rate": "1/s",
-                "contact_fraction": "1", "steps": "1", "result": "1"}
+                "contact_fraction": "1", "steps": "1", "result": "1", "buckled": "1"}
 
 
 def run(case: Case, key=None, *, duration: float | None = None, spread: float = DEFAULT_SPREAD) -> Result:

@@ -37,6 +37,11 @@ class Result(eqx.Module):
     ``impactor_rel_velocity`` (t, ni, 2) m/s relative to the collar, ``contact``
     (t, ni) 0/1 (`VectorField.contact_state`), ``contact_force`` (t, ni) N, ``dissipated`` (t,) J, ``energy`` (t,) J
     (`VectorField.energy`).
+
+    `lowest_lateral_eigenvalue` (rad^2/s^2) is the smallest eigenvalue ``omega^2`` of the
+    string's non-rotating lateral modes under the case's axial load (weight and weight on bit,
+    through the stress stiffening). Negative means the string is buckled: its lateral motion
+    diverges at any speed, and drilljax models no borehole wall to stop it (`buckled`).
     """
 
     ts: Float[Array, " t"]
@@ -44,11 +49,17 @@ class Result(eqx.Module):
     final: State
     steps: Array
     result: Array  # diffrax RESULTS code (0: successful)
+    lowest_lateral_eigenvalue: Array  # rad^2/s^2, < 0: buckled
     nodes: tuple[int, ...] = eqx.field(static=True)
 
     @property
     def ok(self):
         return self.result == 0
+
+    @property
+    def buckled(self):
+        """True where the string is statically unstable under its axial load (see the class)."""
+        return self.lowest_lateral_eigenvalue < 0
 
 
 def observe(vf: VectorField, t, y: State) -> dict:
@@ -123,7 +134,8 @@ def simulate(case: Case, duration: float | None = None, *, y0: State | None = No
                 max_steps=sim.max_steps, solver=sim.solver, progress=progress, adjoint=adjoint)
     outputs, final = sol.ys
     return Result(ts=jnp.asarray(ts), outputs=outputs, final=jax.tree.map(lambda x: x[-1], final),
-                  steps=sol.stats["num_steps"], result=sol.result._value, nodes=vf.model.nodes)
+                  steps=sol.stats["num_steps"], result=sol.result._value,
+                  lowest_lateral_eigenvalue=vf.model.lam_lat[0], nodes=vf.model.nodes)
 
 
 def result_message(code: int) -> str:

@@ -247,6 +247,28 @@ def test_simulate_json(capsys):
     assert set(s["bit_rpm"]) == {"min", "max", "mean"}
     assert isinstance(s["stick_slip"], bool) and isinstance(s["impacts"], int) and s["steps"] > 0
     assert s["start"] == {"impactors": "case"}
+    assert s["buckled"] is False and s["lowest_lateral_eigenvalue"] > 0
+
+
+def test_a_buckled_string_is_flagged(capsys):
+    """`da` buckles between 30 and 40 kN on bit (its collar in compression): the run says so
+    in `Result.buckled`, the summary and a warning line, and its eigenvalue is the lowest
+    non-rotating lateral ``omega^2`` of the modal analysis (checked against Euler columns in
+    tests/test_closed_forms.py)."""
+    import json
+
+    from drilljax.cli import main
+
+    for wob, buckled in ((30000.0, False), (40000.0, True)):
+        assert main(["simulate", "da", "--set", f"operation.wob={wob}", "--set", "simulation.lateral_modes=4",
+                     "--set", "simulation.torsional_modes=2", "--duration", "0.02", "--json"]) == 0
+        captured = capsys.readouterr()
+        s = json.loads(captured.out)
+        w = float(drilljax.natural_frequencies(drilljax.load_case("da", [f"operation.wob={wob}"]))["lateral"][0])
+        assert s["lowest_lateral_eigenvalue"] == pytest.approx(np.sign(w) * w**2, rel=1e-8)
+        assert s["buckled"] is buckled and s["ok"]
+        warned = "warning: the string is buckled under operation.wob = 40000 N" in captured.err
+        assert warned is buckled, captured.err
 
 
 def test_linear_orbit_matches_frequency_domain_response():
@@ -369,9 +391,11 @@ def test_contact_fraction_and_impact_rate_count_the_window_only():
     contact[:5] = 1.0  # before the window: ignored
     contact[5:, 1] = 1.0  # the second impactor rides its wall throughout the window
     contact[[6, 8, 10], 0] = 1.0  # the first touches at 3 of the 6 samples
-    res = Result(ts=ts, outputs={"contact": jnp.asarray(contact)}, final=None, steps=0, result=0, nodes=())
+    res = Result(ts=ts, outputs={"contact": jnp.asarray(contact)}, final=None, steps=0, result=0,
+                 lowest_lateral_eigenvalue=1.0, nodes=())
     assert float(contact_fraction(case, res)) == pytest.approx((3 + 6) / 12)
     # onsets at t = 0.6, 0.8, 1.0 (first impactor) and none for the rider: 3 per 2 impactors x 0.5 s
     assert float(impact_rate(case, res)) == pytest.approx(3 / (2 * 0.5))
-    none = Result(ts=ts, outputs={"contact": jnp.zeros((11, 0))}, final=None, steps=0, result=0, nodes=())
+    none = Result(ts=ts, outputs={"contact": jnp.zeros((11, 0))}, final=None, steps=0, result=0,
+                 lowest_lateral_eigenvalue=1.0, nodes=())
     assert float(contact_fraction(case, none)) == 0.0 and float(impact_rate(case, none)) == 0.0

@@ -269,6 +269,17 @@ BAD = [
 ]
 
 
+def test_buckled_designs_are_flagged(case):
+    """A weight-on-bit axis that crosses `da`'s buckling load (30-40 kN) marks the buckled
+    designs in the variable ``buckled``, and the summary line counts them."""
+    from drilljax.sweep import summary_line
+
+    ds = sweep(case, ["operation.wob=20000,40000"], duration=0.05)
+    assert ds["buckled"].dims == ("operation.wob",) and ds["buckled"].values.tolist() == [False, True]
+    assert ds["ok"].values.all()  # a buckled string still integrates; its motion diverges
+    assert "1 with the string buckled" in summary_line(ds, "wob.nc")
+
+
 def test_grid_of_listed_values():
     """``KEY=V1,V2,...`` gives exactly those values in that order (``LO:HI:N`` spaces them
     evenly, which need not hit a decimal value exactly)."""
