@@ -235,7 +235,7 @@ def build_vector_field(case: Case) -> VectorField:
 
 
 def initial_state(vf: VectorField, start: str = "rest") -> State:
-    """The state at t = 0, no lateral deflection, impactors concentric and at rest laterally.
+    """The state at t = 0, each impactor at the centre of its cup and moving with it.
 
     - ``"rest"``: the whole string, bit, impactors and damper at rest while the top
       drive already turns at the spin speed (twist rate ``-spin`` at every node,
@@ -244,8 +244,8 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
       and the sliding bit torque at that speed, and whirling on the linear
       steady-state orbit of the unbalance (`unbalance_orbit`), so that a run
       without impactors starts on its limit orbit instead of exciting the
-      string's slow, overdamped pendulum modes; impactors concentric and
-      turning with the collar.
+      string's slow, overdamped pendulum modes; each impactor at the centre of
+      its cup, moving laterally with it and spinning with the collar.
     """
     m, nl = vf.model, vf.n_lat
     ni = vf.n_imp
@@ -263,10 +263,14 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
         qv = qw = dv = dw = jnp.zeros(nl)
     else:
         raise ValueError(f"start: must be 'rest' or 'rotating', got {start!r}")
+    q, qd = jnp.concatenate([qv, qw, qt]), jnp.concatenate([dv, dw, qdt])
+    # Each impactor at the centre of its cup and moving with it: the cups are displaced and
+    # moving on the unbalance orbit of the "rotating" start.
+    st = vf.station_op @ jnp.stack([q, qd], axis=-1)  # (3 ni, 2): [v; w; twist] x [motion, rate]
     return State(
-        q=jnp.concatenate([qv, qw, qt]), qd=jnp.concatenate([dv, dw, qdt]),
-        imp_pos=jnp.zeros((ni, 2)), imp_vel=jnp.zeros((ni, 2)), imp_spin=jnp.full((ni,), body),
-        damper_speed=body * jnp.ones(()), dissipated=jnp.zeros(()),
+        q=q, qd=qd,
+        imp_pos=jnp.stack([st[:ni, 0], st[ni:2 * ni, 0]], -1), imp_vel=jnp.stack([st[:ni, 1], st[ni:2 * ni, 1]], -1),
+        imp_spin=jnp.full((ni,), body), damper_speed=body * jnp.ones(()), dissipated=jnp.zeros(()),
     )
 
 
