@@ -37,7 +37,10 @@ class State(eqx.Module):
     imp_vel: Float[Array, "ni 2"]  # m/s
     imp_spin: Float[Array, " ni"]  # rad/s, absolute
     damper_speed: Float[Array, ""]  # rad/s, absolute
-    dissipated: Float[Array, ""]  # J, energy dissipated by mud, contacts, friction and the damper
+    # J dissipated by mud damping of the motion relative to the rigid rotation, by contact damping
+    # and friction, and in the damper coupling. Not counted: the mud drag of the rigid rotation
+    # itself (an input, `f0_per_spin`) and the work of the bit torque.
+    dissipated: Float[Array, ""]
 
 
 class Forces(eqx.Module):
