@@ -388,11 +388,15 @@ def summary_line(ds: xr.Dataset, out) -> str:
     """One line about a finished sweep (for the CLI)."""
     designs = int(np.prod([ds.sizes[d] for d in ds["status"].dims if d != "ensemble"]))
     runs = int(ds["status"].size)
-    bad = int((ds["status"].values != 0).sum())
+    status = ds["status"].values
+    bad = int(((status != STATUS_OK) & (status != STATUS_UNSTABLE)).sum())
+    unstable = int((status == STATUS_UNSTABLE).sum())
+    unstable = f", {unstable} unstable steady states (metrics kept)" if unstable else ""
     buckled = ""
     if "buckled" in ds:  # transient runs: the flag is a property of the design, the same for every start
         b = ds["buckled"].values
         n = int((b.any(-1) if "ensemble" in ds["buckled"].dims else b).sum())
         buckled = f", {n} with the string buckled (variable buckled: lateral motion diverges)" if n else ""
-    return (f"{out}: {designs} designs x {ds.sizes.get('ensemble', 1)} starts = {runs} runs, {bad} failed{buckled}; "
+    return (f"{out}: {designs} designs x {ds.sizes.get('ensemble', 1)} starts = {runs} runs, "
+            f"{bad} failed{unstable}{buckled}; "
             f"{ds.attrs['chunks_computed']} chunks computed, {ds.attrs['chunks_resumed']} resumed")

@@ -124,3 +124,26 @@ def test_fixed_point_without_impactors_is_the_linear_orbit():
 
     lin = initial_state(vf, "rotating")
     np.testing.assert_allclose(np.asarray(fp.state.q), np.asarray(lin.q), atol=1e-9)
+
+
+# The paper's ROB amplitudes with impactors (286 kg at 119 rpm: 14 / 8 mm at B / C; 143 kg at
+# 117 rpm: 16 / 9 mm) are those of the wall-riding synchronous whirl. Measured: 14.30 / 7.64 mm
+# and 16.14 / 8.15 mm (+2 / -4.5 %, +1 / -9.4 %). drilljax finds that whirl slowly unstable
+# (+0.034 and +0.107 /s), so its transients chatter instead (docs/assumptions.md, ROB rows).
+ROB_RIDING = [
+    (["impactors.masses=[31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8]"], {"B": 14.0, "C": 8.0}),
+    (["impactors.masses=[15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9]", "operation.rpm=117.0"],
+     {"B": 16.0, "C": 9.0}),
+]
+
+
+def test_rob_riding_whirl_is_the_papers_whirl(metrics_fn):
+    """Both ROB impactor runs of the paper land within 10 % of drilljax's wall-riding fixed
+    point, and that fixed point is unstable (a positive real part), which is why a transient
+    from a concentric or random start does not find it."""
+    for overrides, paper in ROB_RIDING:
+        m = metrics_fn(dj.load_case("rob", overrides))
+        assert bool(m["ok"]) and float(m["contact_fraction"]) == 1.0, overrides
+        for p, mm in paper.items():
+            assert 1e3 * float(m[f"amplitude_{p}"]) == pytest.approx(mm, rel=0.10), (overrides, p)
+        assert 0.0 < float(m["max_real_eig"]) < 0.2 and not bool(m["stable"]), overrides

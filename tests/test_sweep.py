@@ -325,3 +325,9 @@ def test_steady_method(capsys, tmp_path):
     for st, ok, amp in zip(ds["status"].values, ds["ok"].values, ds["amplitude_D"].values, strict=True):
         assert str(int(st)) in codes and bool(ok) == (st == 0)
         assert np.isfinite(amp) == (st in (0, -3))
+    from drilljax.sweep import STATUS_UNSTABLE, summary_line
+
+    n_unstable = int((ds["status"].values == STATUS_UNSTABLE).sum())
+    line = summary_line(ds, out)
+    assert f"{int((ds['status'].values != 0).sum()) - n_unstable} failed" in line
+    assert (f"{n_unstable} unstable steady states" in line) == (n_unstable > 0)
