@@ -4,7 +4,8 @@ Each `Run` is a built-in case plus overrides; each `Ensemble` is a case run at
 every value of one design axis from the same set of random impactor starts
 (`drilljax.ensemble`); each `Claim` is a number or a trend the paper states, with
 a function that measures the same quantity from drilljax's results (`summaries`:
-run key -> `metrics.summary` dict; ensemble key -> `ensemble_summary` dict).
+run key -> `metrics.summary` dict; ensemble key -> `ensemble_summary` dict; steady run
+key -> `steady_summary` dict). A `SteadyRun` is a wall-riding fixed point (`drilljax.steady`).
 """
 
 from __future__ import annotations
@@ -57,6 +58,26 @@ class Ensemble:
 
 
 ENSEMBLE_SEED = 0
+
+
+@dataclass(frozen=True)
+class SteadyRun:
+    """A synchronous-whirl fixed point with every impactor riding its wall (`drilljax.steady`):
+    no duration and no start. Its summary carries whether drilljax finds it stable."""
+
+    key: str
+    case: str
+    overrides: tuple[str, ...]
+    label: str
+
+
+# The paper's ROB amplitudes with impactors are those of the wall-riding whirl, which drilljax
+# finds slowly unstable, so its transients (RUNS) end elsewhere (docs/assumptions.md, ROB rows).
+STEADY_RUNS = [
+    SteadyRun("rob-286-riding", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm, impactors riding their walls"),
+    SteadyRun("rob-143-riding", "rob", (HALF, "operation.rpm=117.0"),
+              "ROB 117 rpm, 143 kg, d = 10 mm, impactors riding their walls"),
+]
 
 
 RUNS = [
@@ -178,6 +199,16 @@ CLAIMS = [
     Claim("ROB amplitude at C, 286 kg, d = 10 mm", 8.0, _amp("rob-286", "C"), "mm"),
     Claim("ROB amplitude at B, 143 kg, d = 10 mm", 16.0, _amp("rob-143", "B"), "mm"),
     Claim("ROB amplitude at C, 143 kg, d = 10 mm", 9.0, _amp("rob-143", "C"), "mm"),
+    Claim("ROB amplitude at B, 286 kg, d = 10 mm, wall-riding whirl (fixed point)", 14.0,
+          _amp("rob-286-riding", "B"), "mm"),
+    Claim("ROB amplitude at C, 286 kg, d = 10 mm, wall-riding whirl (fixed point)", 8.0,
+          _amp("rob-286-riding", "C"), "mm"),
+    Claim("ROB amplitude at B, 143 kg, d = 10 mm, wall-riding whirl (fixed point)", 16.0,
+          _amp("rob-143-riding", "B"), "mm"),
+    Claim("ROB amplitude at C, 143 kg, d = 10 mm, wall-riding whirl (fixed point)", 9.0,
+          _amp("rob-143-riding", "C"), "mm"),
+    Claim("ROB, 286 kg, d = 10 mm: the wall-riding whirl is stable (the paper's runs sit on it)", "yes",
+          lambda s: s["rob-286-riding"]["stable"], kind="trend"),
     Claim("ROB: impactors reduce whirl at B and C", "yes",
           lambda s: all(s["rob-286"]["amplitude_mm"][p] < s["rob-none"]["amplitude_mm"][p] for p in "BC"), kind="trend"),
     Claim("ROB: 286 kg suppresses more than 143 kg (B)", "yes",

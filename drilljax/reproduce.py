@@ -29,7 +29,18 @@ from tqdm import tqdm
 from .casefile import build, load_case_dict
 from .ensemble import case_start, ensemble_keys
 from .metrics import RPM, point_rows, summary
-from .paper import CLAIMS, ENSEMBLE_SEED, ENSEMBLES, FIGURES, IMPACTOR_FIGURES, RUNS, Ensemble, Run
+from .paper import (
+    CLAIMS,
+    ENSEMBLE_SEED,
+    ENSEMBLES,
+    FIGURES,
+    IMPACTOR_FIGURES,
+    RUNS,
+    STEADY_RUNS,
+    Ensemble,
+    Run,
+    SteadyRun,
+)
 from .results import write_atomic
 from .simulate import check, simulate
 
@@ -49,9 +60,15 @@ def _case(run: Run | Ensemble, quick: bool):
     return build(load_case_dict(run.case, _overrides(run, quick)))
 
 
-def command(run: Run | Ensemble, quick: bool = False) -> str:
+def command(run: Run | Ensemble | SteadyRun, quick: bool = False) -> str:
     """The command line that reruns one run (`drilljax simulate`, from the same random start
-    where the run has one) or one ensemble (`drilljax sweep`) of `reproduce` on its own."""
+    where the run has one), one ensemble (`drilljax sweep`) or one steady run (`drilljax sweep
+    --method steady` at the case's own clearance) of `reproduce` on its own."""
+    if isinstance(run, SteadyRun):
+        clearance = load_case_dict(run.case, run.overrides)["impactors"]["clearance"]
+        argv = ["sweep", run.case, *(f"--set={o}" for o in run.overrides),
+                f"--grid=impactors.clearance={float(clearance)!r}", "--method=steady", f"--out={run.key}.nc"]
+        return shlex.join(["drilljax", *argv])
     sets = [f"--set={o}" for o in _overrides(run, quick)]
     if isinstance(run, Ensemble):
         values = ",".join(repr(float(v)) for v in run.values)
@@ -63,9 +80,9 @@ def command(run: Run | Ensemble, quick: bool = False) -> str:
     return shlex.join(["drilljax", *argv])
 
 
-def commands_markdown(runs, ensembles, quick: bool) -> str:
+def commands_markdown(runs, ensembles, quick: bool, steady_runs=()) -> str:
     lines = ["## Rerun one", "", "Each run and ensemble above on its own (`--out` writes its results file):", ""]
-    lines += [f"- `{r.key}` ({r.label}): `{command(r, quick)}`" for r in (*runs, *ensembles)]
+    lines += [f"- `{r.key}` ({r.label}): `{command(r, quick)}`" for r in (*runs, *ensembles, *steady_runs)]
     return "\n".join(lines) + "\n"
 
 
@@ -125,6 +142,29 @@ def run_ensembles(ensembles=ENSEMBLES, quick: bool = False, progress: bool = Tru
         ds = sweep(_case(e, quick), {e.axis: list(e.values)}, ensemble=n_members(e, quick), seed=ENSEMBLE_SEED,
                    progress=progress)
         out[e.key] = ensemble_summary(ds)
+    return out
+
+
+def steady_summary(case, m: dict) -> dict:
+    """JSON-ready summary of a fixed point (`drilljax.steady.steady_metrics`): amplitudes (mm)
+    at the named points, whether Newton converged and whether the fixed point is stable."""
+    points = [p for p in ("B", "C", "D") if f"amplitude_{p}" in m]
+    return dict(amplitude_mm={p: 1e3 * float(m[f"amplitude_{p}"]) for p in points},
+                ok=bool(m["ok"]), stable=bool(m["stable"]), max_real_eig=float(m["max_real_eig"]),
+                contact_fraction=float(m["contact_fraction"]))
+
+
+def run_steady(steady_runs=STEADY_RUNS, progress: bool = True) -> dict:
+    """The fixed point of every steady run; returns ``{key: steady_summary}``."""
+    from .steady import steady_metrics
+
+    f = jax.jit(steady_metrics)
+    out = {}
+    for r in steady_runs:
+        if progress:
+            print(f"reproduce: {r.label} (fixed point)", file=sys.stderr)
+        case = build(load_case_dict(r.case, r.overrides))
+        out[r.key] = steady_summary(case, f(case))
     return out
 
 
@@ -257,25 +297,27 @@ def figures(results: dict, out: Path) -> list[Path]:
 
 
 def reproduce(out: str | Path, quick: bool = False, progress: bool = True, runs=RUNS,
-              ensembles=ENSEMBLES) -> list[dict]:
-    """Run the paper's cases and ensembles, write figures, ``summaries.json`` (with the command
-    that reruns each run or ensemble on its own), ``comparison.md`` and ``comparison.json`` to `out`."""
+              ensembles=ENSEMBLES, steady_runs=STEADY_RUNS) -> list[dict]:
+    """Run the paper's cases, ensembles and fixed points, write figures, ``summaries.json`` (with
+    the command that reruns each on its own), ``comparison.md`` and ``comparison.json`` to `out`."""
     out = Path(out)
-    clash = {r.key for r in runs} & {e.key for e in ensembles}
+    keys = [item.key for item in (*runs, *ensembles, *steady_runs)]
+    clash = {k for k in keys if keys.count(k) > 1}
     if clash:
-        raise ValueError(f"run and ensemble keys must differ: {sorted(clash)}")
+        raise ValueError(f"run, ensemble and steady-run keys must differ: {sorted(clash)}")
     results = run_all(runs, quick, progress, ensembles)
     summaries = {k: summary(c, r) for k, (c, r) in results.items()}
     summaries.update(run_ensembles(ensembles, quick, progress))
-    for item in (*runs, *ensembles):
+    summaries.update(run_steady(steady_runs, progress))
+    for item in (*runs, *ensembles, *steady_runs):
         summaries[item.key]["command"] = command(item, quick)
     rows = compare(summaries)
     figures(results, out)
     write_atomic(out / "summaries.json",
                  lambda p: Path(p).write_text(json.dumps(json_ready(summaries), indent=2, allow_nan=False)))
     write_atomic(out / "comparison.json", lambda p: Path(p).write_text(json.dumps(rows, indent=2)))
-    write_atomic(out / "comparison.md",
-                 lambda p: Path(p).write_text(markdown_table(rows) + "\n" + commands_markdown(runs, ensembles, quick)))
+    md = markdown_table(rows) + "\n" + commands_markdown(runs, ensembles, quick, steady_runs)
+    write_atomic(out / "comparison.md", lambda p: Path(p).write_text(md))
     if progress:
         print(markdown_table(rows))
         print(f"figures and tables in {out}/")

@@ -12,7 +12,7 @@ from drilljax import replace
 from drilljax import reproduce as rp
 from drilljax.ensemble import ensemble_keys, random_offsets
 from drilljax.grid import Axis
-from drilljax.paper import CLAIMS, ENSEMBLES, EVEN, RUNS, Ensemble, Run
+from drilljax.paper import CLAIMS, ENSEMBLES, EVEN, RUNS, STEADY_RUNS, Ensemble, Run, SteadyRun
 from drilljax.sweep import _dataset
 
 
@@ -113,6 +113,18 @@ def test_paired_claim_without_starts_or_value():
         rp.compare(short)
 
 
+def test_riding_claims_read_the_fixed_points():
+    """The wall-riding rows compare the fixed point's amplitudes with the paper's ROB figures
+    and report whether drilljax finds that whirl stable."""
+    fp = {"amplitude_mm": {"B": 14.3, "C": 7.64}, "stable": False, "ok": True}
+    rows = {r["claim"]: r for r in rp.compare({"rob-286-riding": fp})}
+    assert len(rows) == 3
+    b = rows["ROB amplitude at B, 286 kg, d = 10 mm, wall-riding whirl (fixed point)"]
+    assert b["drilljax"] == 14.3 and b["deviation"] == pytest.approx(0.021, abs=1e-3) and b["within_25_percent"]
+    stable = next(r for k, r in rows.items() if "is stable" in k)
+    assert stable["drilljax"] == "no" and not stable["agrees"]
+
+
 def test_ensemble_needs_two_starts_and_its_own_key(tmp_path):
     with pytest.raises(ValueError, match="at least 2"):
         Ensemble("e", "rob", (), "impactors.clearance", (0.01,), "one start", quick_members=1)
@@ -203,6 +215,14 @@ def test_each_run_and_ensemble_has_a_command_that_reruns_it(quick):
     from drilljax.sweep import prepare
 
     parser = build_parser()
+    for item in STEADY_RUNS:  # a fixed point: `drilljax sweep --method steady` at the case's clearance
+        args = parser.parse_args(shlex.split(rp.command(item, quick))[1:])
+        case, axes, _ = prepare(args.case, args.overrides, args.grid, args.duration)
+        assert args.command == "sweep" and args.method == "steady" and args.ensemble is None
+        expected = build(load_case_dict(item.case, item.overrides))
+        assert [a.key for a in axes] == ["impactors.clearance"]
+        assert axes[0].values == (float(expected.impactors.clearance),)
+        assert _same_case(case, expected), item.key
     for item in (*RUNS, *ENSEMBLES):
         argv = shlex.split(rp.command(item, quick))
         assert argv[0] == "drilljax"
@@ -235,9 +255,15 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     runs = [Run("rob-d20r", "rob", (EVEN, "impactors.clearance=0.02", *small), "d = 20 mm", ensemble="rob-clearance")]
     ens = [Ensemble("rob-clearance", "rob", (EVEN, *small), "impactors.clearance", (0.01, 0.02, 0.03), "clearance",
                     quick_members=2)]
-    rows = rp.reproduce(tmp_path, quick=True, progress=False, runs=runs, ensembles=ens)
-    assert {r["claim"] for r in rows} == ROB_PAIRED
-    assert all(r["starts"] == 2 and np.isfinite(r["difference"]) for r in rows)
+    steady = [SteadyRun("rob-286-riding", "rob", (EVEN, *small), "riding")]
+    rows = rp.reproduce(tmp_path, quick=True, progress=False, runs=runs, ensembles=ens, steady_runs=steady)
+    riding = {c.text for c in CLAIMS if "286 kg, d = 10 mm" in c.text and "wall-riding" in c.text}
+    assert len(riding) == 3 and {r["claim"] for r in rows} == ROB_PAIRED | riding
+    paired = [r for r in rows if r["claim"] in ROB_PAIRED]
+    assert all(r["starts"] == 2 and np.isfinite(r["difference"]) for r in paired)
+    for r in rows:
+        if r["claim"] in riding and "drilljax" in r and r.get("unit") == "mm":
+            assert 1.0 < r["drilljax"] < 30.0  # a whirl of millimetres at B and C
     summaries = json.loads((tmp_path / "summaries.json").read_text())
     assert summaries["rob-d20r"]["impacts"] > 0  # the moving start reaches the 20 mm wall
     assert np.shape(summaries["rob-clearance"]["members"]["amplitude_C"]) == (3, 2)
@@ -247,4 +273,6 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     assert "| claim |" in md and f"`{rp.command(runs[0], True)}`" in md
     assert summaries["rob-d20r"]["command"] == rp.command(runs[0], True)
     assert summaries["rob-clearance"]["command"] == rp.command(ens[0], True)
+    assert summaries["rob-286-riding"]["command"] == rp.command(steady[0], True)
+    assert summaries["rob-286-riding"]["ok"] and summaries["rob-286-riding"]["contact_fraction"] == 1.0
     assert (tmp_path / "fig11-13_rob_clearance.png").exists() and (tmp_path / "fig12-13_rob_impactor.png").exists()
