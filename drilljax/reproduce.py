@@ -145,7 +145,7 @@ def run_ensembles(ensembles=ENSEMBLES, quick: bool = False, progress: bool = Tru
     return out
 
 
-def steady_summary(case, m: dict) -> dict:
+def steady_summary(m: dict) -> dict:
     """JSON-ready summary of a fixed point (`drilljax.steady.steady_metrics`): amplitudes (mm)
     at the named points, whether Newton converged and whether the fixed point is stable."""
     points = [p for p in ("B", "C", "D") if f"amplitude_{p}" in m]
@@ -164,7 +164,7 @@ def run_steady(steady_runs=STEADY_RUNS, progress: bool = True) -> dict:
         if progress:
             print(f"reproduce: {r.label} (fixed point)", file=sys.stderr)
         case = build(load_case_dict(r.case, r.overrides))
-        out[r.key] = steady_summary(case, f(case))
+        out[r.key] = steady_summary(f(case))
     return out
 
 
