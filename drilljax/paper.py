@@ -71,11 +71,17 @@ class SteadyRun:
     label: str
 
 
-# The paper's ROB amplitudes with impactors are those of the wall-riding whirl, which drilljax
-# finds slowly unstable, so its transients (RUNS) end elsewhere (docs/assumptions.md, ROB rows).
+# The paper's ROB amplitudes with impactors are those of the wall-riding whirl; drilljax's
+# transients (RUNS) end on another motion, the impactors chattering (docs/assumptions.md, ROB
+# rows). The riding impactors roll without slip, so the whirl's stability hangs on the friction
+# law's slope at zero slip, which the sliding smoothing width sets: at the default 10 mm/s it is
+# unstable (+0.034 and +0.107 /s), from 1 mm/s on stable and settled (-0.063 and -0.060 /s at
+# 1 and 0.2 mm/s alike). Its amplitudes do not depend on the width.
+RIDING_SMOOTHING = "smoothing.sliding_speed=0.001"
 STEADY_RUNS = [
-    SteadyRun("rob-286-riding", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm, impactors riding their walls"),
-    SteadyRun("rob-143-riding", "rob", (HALF, "operation.rpm=117.0"),
+    SteadyRun("rob-286-riding", "rob", (EVEN, RIDING_SMOOTHING),
+              "ROB 119 rpm, 286 kg, d = 10 mm, impactors riding their walls"),
+    SteadyRun("rob-143-riding", "rob", (HALF, "operation.rpm=117.0", RIDING_SMOOTHING),
               "ROB 117 rpm, 143 kg, d = 10 mm, impactors riding their walls"),
 ]
 
@@ -207,8 +213,10 @@ CLAIMS = [
           _amp("rob-143-riding", "B"), "mm"),
     Claim("ROB amplitude at C, 143 kg, d = 10 mm, wall-riding whirl (fixed point)", 9.0,
           _amp("rob-143-riding", "C"), "mm"),
-    Claim("ROB, 286 kg, d = 10 mm: the wall-riding whirl is stable (the paper's runs sit on it)", "yes",
+    Claim("ROB, 286 kg, d = 10 mm: the wall-riding whirl is stable (friction smoothing 1 mm/s)", "yes",
           lambda s: s["rob-286-riding"]["stable"], kind="trend"),
+    Claim("ROB, 143 kg, d = 10 mm: the wall-riding whirl is stable (friction smoothing 1 mm/s)", "yes",
+          lambda s: s["rob-143-riding"]["stable"], kind="trend"),
     Claim("ROB: impactors reduce whirl at B and C", "yes",
           lambda s: all(s["rob-286"]["amplitude_mm"][p] < s["rob-none"]["amplitude_mm"][p] for p in "BC"), kind="trend"),
     Claim("ROB: 286 kg suppresses more than 143 kg (B)", "yes",

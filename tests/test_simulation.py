@@ -384,8 +384,8 @@ def test_convergence_under_refinement():
 # The paper's ROB impactors (286 kg, d = 10 mm) cut the whirl at 119 rpm by a third; drilljax's
 # do not: with every impactor starting in the middle of its cup they chatter and leave the
 # whirl as it was (8 s: B 17.99 against 17.95 mm; 10 s: B 17.55 against 18.0 mm, C 10.51 against
-# 9.4 mm; 36 random starts agree). The paper's figures are those of the wall-riding whirl, which
-# drilljax finds slowly unstable (tests/test_steady.py::test_rob_riding_whirl_is_the_papers_whirl),
+# 9.4 mm; 36 random starts agree). The paper's figures are those of the wall-riding whirl
+# (tests/test_steady.py::test_rob_riding_whirl_is_the_papers_whirl), which no start tried reaches,
 # so the ROB cases are expected to fail (strict: a pass is reported, and the mark must then go).
 ROB_NOT_REPRODUCED = pytest.mark.xfail(strict=True, reason="ROB impactors at d = 10 mm do not reduce the whirl "
                                        "in drilljax (docs/assumptions.md, ROB rows)")

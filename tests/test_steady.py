@@ -128,8 +128,10 @@ def test_fixed_point_without_impactors_is_the_linear_orbit():
 
 # The paper's ROB amplitudes with impactors (286 kg at 119 rpm: 14 / 8 mm at B / C; 143 kg at
 # 117 rpm: 16 / 9 mm) are those of the wall-riding synchronous whirl. Measured: 14.30 / 7.64 mm
-# and 16.14 / 8.15 mm (+2 / -4.5 %, +1 / -9.4 %). drilljax finds that whirl slowly unstable
-# (+0.034 and +0.107 /s), so its transients chatter instead (docs/assumptions.md, ROB rows).
+# and 16.14 / 8.15 mm (+2 / -4.5 %, +1 / -9.4 %), at any friction smoothing. Its stability is
+# another matter: riding impactors roll without slip, so it hangs on the smoothed friction law's
+# slope at zero slip. Measured largest real parts (1/s) at sliding widths 10 / 5 / 1 / 0.2 mm/s:
+# 286 kg +0.034 / -0.052 / -0.063 / -0.063, 143 kg +0.107 / +0.067 / -0.060 / -0.060.
 ROB_RIDING = [
     (["impactors.masses=[31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8]"], {"B": 14.0, "C": 8.0}),
     (["impactors.masses=[15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9]", "operation.rpm=117.0"],
@@ -139,11 +141,16 @@ ROB_RIDING = [
 
 def test_rob_riding_whirl_is_the_papers_whirl(metrics_fn):
     """Both ROB impactor runs of the paper land within 10 % of drilljax's wall-riding fixed
-    point, and that fixed point is unstable (a positive real part), which is why a transient
-    from a concentric or random start does not find it."""
+    point. At the default friction smoothing (10 mm/s) that whirl is unstable; refined to 1 and
+    0.2 mm/s it is stable with the same growth rate to 1e-3 /s, and its amplitudes do not move."""
     for overrides, paper in ROB_RIDING:
-        m = metrics_fn(dj.load_case("rob", overrides))
-        assert bool(m["ok"]) and float(m["contact_fraction"]) == 1.0, overrides
-        for p, mm in paper.items():
-            assert 1e3 * float(m[f"amplitude_{p}"]) == pytest.approx(mm, rel=0.10), (overrides, p)
-        assert 0.0 < float(m["max_real_eig"]) < 0.2 and not bool(m["stable"]), overrides
+        coarse = metrics_fn(dj.load_case("rob", overrides))
+        fine, finer = (metrics_fn(dj.load_case("rob", overrides + [f"smoothing.sliding_speed={w}"]))
+                       for w in (1e-3, 2e-4))
+        for m in (coarse, fine, finer):
+            assert bool(m["ok"]) and float(m["contact_fraction"]) == 1.0, overrides
+            for p, mm in paper.items():
+                assert 1e3 * float(m[f"amplitude_{p}"]) == pytest.approx(mm, rel=0.10), (overrides, p)
+        assert float(coarse["max_real_eig"]) > 0.0 and not bool(coarse["stable"]), overrides
+        assert bool(fine["stable"]) and bool(finer["stable"]), overrides
+        assert float(fine["max_real_eig"]) == pytest.approx(float(finer["max_real_eig"]), abs=1e-3), overrides
