@@ -249,6 +249,9 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
       without impactors starts on its limit orbit instead of exciting the
       string's slow, overdamped pendulum modes; each impactor at the centre of
       its cup, moving laterally with it and spinning with the collar.
+    - ``"riding"``: that rotation whirling synchronously with every impactor riding
+      its wall on the outer side of its station (`drilljax.steady.initial_guess`, the
+      start of the fixed-point solve); without impactors, ``"rotating"``.
     """
     m, nl = vf.model, vf.n_lat
     ni = vf.n_imp
@@ -264,8 +267,12 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
         qdt = -vf.spin * m.rigid_tor  # absolute speed zero at every free node
         body = jnp.zeros(())
         qv = qw = dv = dw = jnp.zeros(nl)
+    elif start == "riding":
+        from .steady import initial_guess  # the riding whirl is the steady-state module's business
+
+        return initial_guess(vf)
     else:
-        raise ValueError(f"start: must be 'rest' or 'rotating', got {start!r}")
+        raise ValueError(f"start: must be 'rest', 'rotating' or 'riding', got {start!r}")
     q, qd = jnp.concatenate([qv, qw, qt]), jnp.concatenate([dv, dw, qdt])
     # Each impactor at the centre of its cup and moving with it: the cups are displaced and
     # moving on the unbalance orbit of the "rotating" start.

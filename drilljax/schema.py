@@ -101,8 +101,10 @@ SCHEMA: dict = {
         "solver": Key("choice", "-", "Runge-Kutta scheme (diffrax).", "tsit5", choices=("tsit5", "dopri5", "dopri8", "bosh3")),
         "start": Key("choice", "-", "`rest`: the string and bit start at rest while the top drive turns at "
                       "`operation.rpm` (spud-in; the bit starts stuck). `rotating`: steady rotation at that "
-                      "speed, wound up by the mean mud drag and sliding bit torque.", "rest",
-                      choices=("rest", "rotating")),
+                      "speed, wound up by the mean mud drag and sliding bit torque. `riding`: that rotation "
+                      "whirling synchronously with every impactor riding its wall on the outer side (the "
+                      "linear estimate `drilljax.steady` starts Newton from).", "rest",
+                      choices=("rest", "rotating", "riding")),
         "lateral_modes": Key("int", "-", "Bending modes kept per plane in the reduced model.", 32, "positive"),
         "torsional_modes": Key("int", "-", "Torsional modes kept in the reduced model.", 8, "positive"),
         "stick_threshold": Key("float", "-", "Stick-slip if the bit speed falls below this fraction of the "

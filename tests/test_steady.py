@@ -154,3 +154,21 @@ def test_rob_riding_whirl_is_the_papers_whirl(metrics_fn):
         assert float(coarse["max_real_eig"]) > 0.0 and not bool(coarse["stable"]), overrides
         assert bool(fine["stable"]) and bool(finer["stable"]), overrides
         assert float(fine["max_real_eig"]) == pytest.approx(float(finer["max_real_eig"]), abs=1e-3), overrides
+
+
+def test_riding_start_runs_on_the_riding_whirl(metrics_fn, capsys):
+    """``simulation.start = 'riding'`` starts a transient on the wall-riding whirl: from the
+    command line a 3 s run of the paper's ROB 286 kg case whirls at the fixed point's amplitudes
+    (within 1 %, measured 14.31 against 14.30 mm at B over 2-3 s) with every impactor on its wall."""
+    import json
+
+    from drilljax.cli import main
+
+    even = "impactors.masses=[31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8]"
+    fp = metrics_fn(dj.load_case("rob", [even]))
+    assert main(["simulate", "rob", "--set", even, "--set", "simulation.start='riding'", "--duration", "3",
+                 "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    for p in "BC":
+        assert s["amplitude_mm"][p] == pytest.approx(1e3 * float(fp[f"amplitude_{p}"]), rel=0.01), p
+    assert s["contact_fraction"] == 1.0 and s["impacts"] == 0
