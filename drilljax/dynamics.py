@@ -115,13 +115,19 @@ class VectorField(eqx.Module):
         vel = jnp.stack([s[:r, 1], s[r:2 * r, 1]], axis=-1)
         return pos, vel, s[2 * r:, 0], s[2 * r:, 1]
 
+    def station_motion(self, q, qd):
+        """Lateral position and velocity (ni, 2) and absolute rotation speed (ni,) of the collar
+        at each impactor station."""
+        ni = self.n_imp
+        st = self.station_op @ jnp.stack([q, qd], axis=-1)  # (3 ni, 2): [v; w; twist] x [motion, rate]
+        pos = jnp.stack([st[:ni, 0], st[ni:2 * ni, 0]], axis=-1)
+        vel = jnp.stack([st[:ni, 1], st[ni:2 * ni, 1]], axis=-1)
+        return pos, vel, self.spin + st[2 * ni:, 1]
+
     def forces(self, t, y: State) -> Forces:
         pos, vel, _, twist_rate = self.string_motion(y)  # every node (outputs); unused by `__call__`
-        ni, qq = self.n_imp, jnp.stack([y.q, y.qd], axis=-1)
-        st, pt = self.station_op @ qq, self.point_op[:2] @ qq  # (3 ni, 2), (2, 2): [motion, rate]
-        st_pos = jnp.stack([st[:ni, 0], st[ni:2 * ni, 0]], axis=-1)
-        st_vel = jnp.stack([st[:ni, 1], st[ni:2 * ni, 1]], axis=-1)
-        st_speed = self.spin + st[2 * ni:, 1]
+        st_pos, st_vel, st_speed = self.station_motion(y.q, y.qd)
+        pt = self.point_op[:2] @ jnp.stack([y.q, y.qd], axis=-1)  # (2, 2): [motion, rate]
         rel_pos = y.imp_pos - st_pos
         c = impact_forces(
             rel_pos, y.imp_vel - st_vel, st_speed, y.imp_spin, self.clearance, self.k_contact,
@@ -276,10 +282,9 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
     q, qd = jnp.concatenate([qv, qw, qt]), jnp.concatenate([dv, dw, qdt])
     # Each impactor at the centre of its cup and moving with it: the cups are displaced and
     # moving on the unbalance orbit of the "rotating" start.
-    st = vf.station_op @ jnp.stack([q, qd], axis=-1)  # (3 ni, 2): [v; w; twist] x [motion, rate]
+    st_pos, st_vel, _ = vf.station_motion(q, qd)
     return State(
-        q=q, qd=qd,
-        imp_pos=jnp.stack([st[:ni, 0], st[ni:2 * ni, 0]], -1), imp_vel=jnp.stack([st[:ni, 1], st[ni:2 * ni, 1]], -1),
+        q=q, qd=qd, imp_pos=st_pos, imp_vel=st_vel,
         imp_spin=jnp.full((ni,), body), damper_speed=body * jnp.ones(()), dissipated=jnp.zeros(()),
     )
 

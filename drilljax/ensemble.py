@@ -47,8 +47,8 @@ def random_initial_state(vf: VectorField, key, start: str = "rest", spread: floa
     if ni == 0:
         return y
     offset, dv = random_offsets(key, ni, vf.clearance, vf.spin, spread)
-    f = vf.forces(0.0, y)
-    return State(q=y.q, qd=y.qd, imp_pos=f.station_pos + offset, imp_vel=f.station_vel + dv,
+    st_pos, st_vel, _ = vf.station_motion(y.q, y.qd)
+    return State(q=y.q, qd=y.qd, imp_pos=st_pos + offset, imp_vel=st_vel + dv,
                  imp_spin=y.imp_spin, damper_speed=y.damper_speed, dissipated=y.dissipated)
 
 

@@ -390,8 +390,8 @@ def summary_line(ds: xr.Dataset, out) -> str:
     runs = int(ds["status"].size)
     status = ds["status"].values
     bad = int(((status != STATUS_OK) & (status != STATUS_UNSTABLE)).sum())
-    unstable = int((status == STATUS_UNSTABLE).sum())
-    unstable = f", {unstable} unstable steady states (metrics kept)" if unstable else ""
+    n_unstable = int((status == STATUS_UNSTABLE).sum())
+    unstable = f", {n_unstable} unstable steady states (metrics kept)" if n_unstable else ""
     buckled = ""
     if "buckled" in ds:  # transient runs: the flag is a property of the design, the same for every start
         b = ds["buckled"].values

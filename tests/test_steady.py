@@ -11,6 +11,7 @@ from drilljax import metrics
 from drilljax.design import Design, apply
 from drilljax.dynamics import build_vector_field
 from drilljax.ensemble import random_initial_state
+from drilljax.paper import EVEN, HALF
 from drilljax.simulate import simulate
 from drilljax.steady import fixed_point, rotate, steady_metrics
 
@@ -132,11 +133,7 @@ def test_fixed_point_without_impactors_is_the_linear_orbit():
 # another matter: riding impactors roll without slip, so it hangs on the smoothed friction law's
 # slope at zero slip. Measured largest real parts (1/s) at sliding widths 10 / 5 / 1 / 0.2 mm/s:
 # 286 kg +0.034 / -0.052 / -0.063 / -0.063, 143 kg +0.107 / +0.067 / -0.060 / -0.060.
-ROB_RIDING = [
-    (["impactors.masses=[31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8]"], {"B": 14.0, "C": 8.0}),
-    (["impactors.masses=[15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9]", "operation.rpm=117.0"],
-     {"B": 16.0, "C": 9.0}),
-]
+ROB_RIDING = [([EVEN], {"B": 14.0, "C": 8.0}), ([HALF, "operation.rpm=117.0"], {"B": 16.0, "C": 9.0})]
 
 
 def test_rob_riding_whirl_is_the_papers_whirl(metrics_fn):
@@ -164,9 +161,8 @@ def test_riding_start_runs_on_the_riding_whirl(metrics_fn, capsys):
 
     from drilljax.cli import main
 
-    even = "impactors.masses=[31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8]"
-    fp = metrics_fn(dj.load_case("rob", [even]))
-    assert main(["simulate", "rob", "--set", even, "--set", "simulation.start='riding'", "--duration", "3",
+    fp = metrics_fn(dj.load_case("rob", [EVEN]))
+    assert main(["simulate", "rob", "--set", EVEN, "--set", "simulation.start='riding'", "--duration", "3",
                  "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
     for p in "BC":
