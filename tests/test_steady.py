@@ -168,3 +168,50 @@ def test_riding_start_runs_on_the_riding_whirl(metrics_fn, capsys):
     for p in "BC":
         assert s["amplitude_mm"][p] == pytest.approx(1e3 * float(fp[f"amplitude_{p}"]), rel=0.01), p
     assert s["contact_fraction"] == 1.0 and s["impacts"] == 0
+
+
+def torsional_growth_rate(vf):
+    """Largest real part of the linearised torsion of steady rotation, built by hand: the
+    reduced model's torsional modes, the Stribeck law's slope at the bit (Eq. 22) and the damper
+    (Eq. 23) as a body of inertia ``J_A`` coupled to the bit node by ``c_M`` plus its support
+    friction's slope at zero slip, ``T_A / width`` (the friction smoothed as ``tanh``)."""
+    m = vf.model
+    lam, phi = np.asarray(m.lam_tor), np.asarray(m.tor_rows[vf.bit_row])
+    W, T0, L, w = (float(x) for x in (vf.spin, vf.bit_static, vf.bit_lambda, vf.angular_width))
+    sa = np.sqrt(W**2 + w**2) - w  # the smoothed |omega| and its slope, as in `drilljax.smoothing`
+    slope = T0 * L * (W / (sa + w)) / (1 + L * sa) ** 2  # d(torque on bit)/d(bit speed) > 0
+    n = lam.size
+    if vf.damper_enabled:
+        c, J = float(vf.damper_damping) + float(vf.damper_friction_torque) / w, float(vf.damper_inertia)
+    else:
+        c, J = 0.0, 1.0
+    A = np.zeros((2 * n + 1, 2 * n + 1))  # [modal twist, its rate, damper speed relative to the spin]
+    A[:n, n:2 * n] = np.eye(n)
+    A[n:2 * n, :n] = -np.diag(lam)
+    A[n:2 * n, n:2 * n] = np.outer(phi, phi) * (slope - c)
+    A[n:2 * n, -1] = phi * c
+    A[-1, n:2 * n], A[-1, -1] = c * phi / J, -c / J
+    return float(np.max(np.linalg.eigvals(A).real)), slope
+
+
+@pytest.mark.parametrize("damper", [False, True])
+def test_stribeck_steady_rotation_grows_at_the_torsional_closed_form(metrics_fn, damper):
+    """The 1.2 km string (no torsional mud damping) on a Stribeck bit at 3 kN: steady rotation
+    is unstable, and the fixed point's growth rate is that of the torsion linearised by hand,
+    with the damper or without it (0.018732 and 0.019857 /s; they agree to 1e-13: without
+    impactors nothing lateral acts on the torsion, since the unbalance puts no torque on it).
+    Without the damper the rate is the first torsional mode's perturbation formula
+    ``slope phi_B^2 / 2`` (to 1.4e-5); the damper takes off only a twentieth of it, since its
+    support friction, smoothed, nearly locks it to the collar."""
+    case = dj.load_case("da-long", ["bit.model='stribeck'", "impactors.enabled=false", "operation.wob=3000.0",
+                                    f"torsional_damper.enabled={str(damper).lower()}"])
+    vf = build_vector_field(case)
+    s = metrics_fn(case)
+    assert bool(s["ok"]) and not bool(s["stable"])
+    expected, slope = torsional_growth_rate(vf)
+    assert float(s["max_real_eig"]) == pytest.approx(expected, rel=1e-9)
+    first_mode = slope * float(vf.model.tor_rows[vf.bit_row][0]) ** 2 / 2
+    if damper:
+        assert 0.9 * first_mode < expected < 0.97 * first_mode
+    else:
+        assert expected == pytest.approx(first_mode, rel=1e-4)
