@@ -115,9 +115,40 @@ def metric_arrays(case: Case, result: Result) -> dict:
     return out
 
 
-METRIC_UNITS = {"amplitude": "m", "rms": "m", "bit_speed_min": "rad/s", "bit_speed_max": "rad/s",
-                "bit_speed_mean": "rad/s", "stick_slip": "1", "contact_force_peak": "N", "impact_rate": "1/s",
-                "contact_fraction": "1", "steps": "1", "result": "1", "buckled": "1"}
+# Unit and meaning of every metric a sweep stores (`metric_arrays`, and the steady method's
+# `drilljax.steady.steady_metrics`); "amplitude" and "rms" stand for their per-point names.
+METRICS = {
+    "amplitude": ("m", "whirl amplitude: largest radial displacement over the final window"),
+    "rms": ("m", "RMS radial displacement over the final window"),
+    "bit_speed_min": ("rad/s", "lowest bit speed over the final window"),
+    "bit_speed_max": ("rad/s", "highest bit speed over the final window"),
+    "bit_speed_mean": ("rad/s", "mean bit speed over the final window"),
+    "stick_slip": ("1", "stick-slip severity: RMS of (bit speed - top-drive speed) / top-drive speed over the final "
+                   "window (not the yes/no flag of `drilljax simulate`)"),
+    "contact_force_peak": ("N", "largest impactor normal force over the final window"),
+    "impact_rate": ("1/s", "contact onsets per impactor and second over the final window"),
+    "contact_fraction": ("1", "share of impactor samples in contact over the final window"),
+    "steps": ("1", "solver steps (transient) or Newton steps (steady)"),
+    "result": ("1", "solver result code, 0 for success"),
+    "buckled": ("1", "1 where the string is statically unstable under its axial load"),
+    "stable": ("1", "1 where every eigenvalue of the fixed point has a negative real part"),
+    "max_real_eig": ("1/s", "largest real part of the fixed point's eigenvalues"),
+    "residual": ("", "largest absolute entry of the fixed-point residual, the turning-frame state derivative "
+                     "(mixed units)"),
+}
+METRIC_UNITS = {name: unit for name, (unit, _) in METRICS.items()}
+
+
+def metric_attrs(name: str) -> dict:
+    """netCDF attributes (``units``, ``long_name``) of a stored metric, e.g. ``amplitude_D``;
+    empty for a name that is not a metric."""
+    point = None
+    if name not in METRICS and name.split("_")[0] in ("amplitude", "rms"):
+        name, point = name.split("_", 1)
+    if name not in METRICS:
+        return {}
+    unit, meaning = METRICS[name]
+    return ({"units": unit} if unit else {}) | {"long_name": f"{meaning} ({point})" if point else meaning}
 
 
 def run(case: Case, key=None, *, duration: float | None = None, spread: float = DEFAULT_SPREAD) -> Result:

@@ -71,6 +71,7 @@ from .case import Case, replace
 from .checkpoint import _checkpoint_chunk, _open_checkpoint, _save_chunk, case_hash, checkpoint_dir
 from .ensemble import ensemble_keys
 from .grid import Axis, SweepError, _as_axes, check_axis, check_corners, check_run_duration, parse_grid, prepare
+from .objectives import metric_attrs
 
 __all__ = ["Axis", "METHODS", "STATUS_OK", "STATUS_NONFINITE", "STATUS_NOT_OK", "STATUS_UNSTABLE", "SweepError",
            "batch_function", "case_hash", "check_axis", "check_corners", "checkpoint_dir", "chunk_layout",
@@ -197,15 +198,6 @@ def _status(m: dict) -> np.ndarray:
     return status
 
 
-def _unit(name: str) -> str | None:
-    from .objectives import METRIC_UNITS
-
-    if name in METRIC_UNITS:
-        return METRIC_UNITS[name]
-    prefix = name.split("_")[0]
-    return METRIC_UNITS.get(prefix) if prefix in ("amplitude", "rms") else None
-
-
 NOT_AVERAGED = ("steps", "result", "ok", "stable", "status", "residual", "max_real_eig")
 KEPT_ON_FAILURE = ("steps", "result", "residual", "max_real_eig")  # diagnostics of a failed solve
 
@@ -229,8 +221,7 @@ def _dataset(axes, members: int | None, m: dict, attrs: dict) -> xr.Dataset:
             v = np.where(ok | (status == STATUS_UNSTABLE), v, np.nan)
         if v.dtype == np.int64 or v.dtype == np.uint32 or v.dtype == np.uint64:
             v = v.astype(np.int32)
-        unit = _unit(name)
-        data[name] = (dims, shaped(v), {"units": unit} if unit else {})
+        data[name] = (dims, shaped(v), metric_attrs(name))
     data["status"] = (dims, shaped(status), {"units": "1", "meaning": "0 ok; >0 result code of a failed solve; "
                                              f"{STATUS_NONFINITE} non-finite metric; {STATUS_NOT_OK} method not ok; "
                                              f"{STATUS_UNSTABLE} unstable steady state (metrics kept)"})

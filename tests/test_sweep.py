@@ -82,6 +82,9 @@ def test_dataset_layout(reference, case):
                  "status", "ok"):
         assert ds[name].dims == ("torsional_damper.inertia", "impactors.clearance", "ensemble"), name
     assert ds["amplitude_D"].attrs["units"] == "m" and ds["bit_speed_mean"].attrs["units"] == "rad/s"
+    for name, v in ds.data_vars.items():  # every stored metric says what it is
+        assert name in ("status", "ok", "n_ok") or v.attrs.get("long_name"), name
+    assert ds["amplitude_D"].attrs["long_name"].endswith("(D)") and "RMS" in ds["stick_slip"].attrs["long_name"]
     assert ds["amplitude_D_mean"].dims == ("torsional_damper.inertia", "impactors.clearance")
     assert ds.attrs["method"] == "transient" and ds.attrs["seed"] == 0
     assert ds.attrs["chunks_computed"] == 2 and ds.attrs["chunks_resumed"] == 0
@@ -321,6 +324,8 @@ def test_steady_method(capsys, tmp_path):
     ds = load_dataset(out)
     assert dict(ds.sizes) == {"operation.rpm": 2} and ds.attrs["method"] == "steady"
     assert {"amplitude_D", "stable", "status", "ok", "result"} <= set(ds.data_vars)
+    assert ds["max_real_eig"].attrs["units"] == "1/s" and "eigenvalue" in ds["max_real_eig"].attrs["long_name"]
+    assert all(v.attrs.get("long_name") for n, v in ds.data_vars.items() if n not in ("status", "ok")), ds
     codes = json.loads(ds.attrs["status_codes"])
     for st, ok, amp in zip(ds["status"].values, ds["ok"].values, ds["amplitude_D"].values, strict=True):
         assert str(int(st)) in codes and bool(ok) == (st == 0)
