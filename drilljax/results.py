@@ -13,28 +13,34 @@ import xarray as xr
 from .case import Case
 from .simulate import Result
 
+# Every output time series: dimensions, unit and meaning (netCDF `units` and `long_name`).
+SERIES = {
+    "lateral": (("time", "node", "axis"), "m", "lateral displacement of the string (fixed frame)"),
+    "lateral_velocity": (("time", "node", "axis"), "m/s", "lateral velocity of the string (fixed frame)"),
+    "bit_speed": (("time",), "rad/s", "rotary speed of the bit"),
+    "collar_speed": (("time",), "rad/s", "rotary speed of the collar at the unbalance point"),
+    "damper_speed": (("time",), "rad/s", "rotary speed of the torsional damper"),
+    "impactor_rel": (("time", "impactor", "axis"), "m", "impactor centre relative to its collar station"),
+    "impactor_rel_velocity": (("time", "impactor", "axis"), "m/s",
+                              "impactor velocity relative to its collar station"),
+    "contact": (("time", "impactor"), "1", "1 while the impactor is in contact with its wall"),
+    "contact_force": (("time", "impactor"), "N", "normal contact force on the impactor"),
+    "dissipated": (("time",), "J", "energy dissipated since the start (mud damping of the relative motion, "
+                   "contact damping and friction, damper coupling)"),
+    "energy": (("time",), "J", "mechanical energy relative to the rigidly rotating string"),
+}
+
 
 def to_dataset(case: Case, result: Result, case_toml: str, summary: dict) -> xr.Dataset:
-    """The run as an `xarray.Dataset`: time series with named coordinates, the
-    resolved case (TOML) and the summary in the attributes."""
+    """The run as an `xarray.Dataset`: time series with named coordinates (each with its
+    `units` and `long_name`, `SERIES`), the resolved case (TOML) and the summary in the attributes."""
     out = {k: np.asarray(v) for k, v in result.outputs.items()}
     named = {i: n for n, i in case.points}
     node_names = [named.get(n, f"node{n}") for n in result.nodes]
     ni = out["impactor_rel"].shape[1]
     ds = xr.Dataset(
-        data_vars=dict(
-            lateral=(("time", "node", "axis"), out["lateral"], {"units": "m"}),
-            lateral_velocity=(("time", "node", "axis"), out["lateral_velocity"], {"units": "m/s"}),
-            bit_speed=(("time",), out["bit_speed"], {"units": "rad/s"}),
-            collar_speed=(("time",), out["collar_speed"], {"units": "rad/s"}),
-            damper_speed=(("time",), out["damper_speed"], {"units": "rad/s"}),
-            impactor_rel=(("time", "impactor", "axis"), out["impactor_rel"], {"units": "m"}),
-            impactor_rel_velocity=(("time", "impactor", "axis"), out["impactor_rel_velocity"], {"units": "m/s"}),
-            contact=(("time", "impactor"), out["contact"], {"units": "1"}),
-            contact_force=(("time", "impactor"), out["contact_force"], {"units": "N"}),
-            dissipated=(("time",), out["dissipated"], {"units": "J"}),
-            energy=(("time",), out["energy"], {"units": "J"}),
-        ),
+        data_vars={name: (dims, out[name], {"units": unit, "long_name": meaning})
+                   for name, (dims, unit, meaning) in SERIES.items()},
         coords=dict(
             time=("time", np.asarray(result.ts), {"units": "s"}),
             node=("node", node_names),

@@ -161,10 +161,14 @@ def test_results_file_reproduces_the_run(tmp_path):
     ds = load_dataset(tmp_path / "run" / "result.nc")
     assert set(ds["node"].values) >= {"B", "D"}
     assert ds["lateral"].dims == ("time", "node", "axis")
+    for name, v in ds.data_vars.items():  # every series says what it is, in what unit
+        assert v.attrs["units"] and v.attrs["long_name"], name
+    assert ds["contact_force"].attrs["units"] == "N" and ds["bit_speed"].attrs["long_name"] == "rotary speed of the bit"
     (tmp_path / "again.toml").write_text(ds.attrs["case_toml"])
     case = drilljax.load_case(tmp_path / "again.toml")
     res = simulate(case)
     np.testing.assert_allclose(np.asarray(res.outputs["lateral"]), ds["lateral"].values, rtol=1e-9, atol=1e-14)
+    assert set(res.outputs) == set(ds.data_vars)  # no output left out of the file
     assert float(amplitude(case, res, "D")) > 0
 
 
