@@ -26,6 +26,7 @@ from .bit import bit_torque, damper_coupling_torque
 from .case import Case
 from .contact import contact_stiffness, impact_forces
 from .reduced import ReducedModel, reduce
+from .schema import STARTS
 
 CONTACT_REACH = 3.0  # smoothing widths: `VectorField.contact_state`
 
@@ -255,19 +256,26 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
       without impactors starts on its limit orbit instead of exciting the
       string's slow, overdamped pendulum modes; each impactor at the centre of
       its cup, moving laterally with it and spinning with the collar.
+    - ``"straight"``: the same steady rotation with the string straight and still
+      laterally, so that the unbalance whirl builds up from zero (the usual zero initial
+      conditions of a lateral simulation); each impactor at rest at the centre of its
+      cup, spinning with the collar.
     - ``"riding"``: that rotation whirling synchronously with every impactor riding
       its wall on the outer side of its station (`drilljax.steady.initial_guess`, the
       start of the fixed-point solve); without impactors, ``"rotating"``.
     """
     m, nl = vf.model, vf.n_lat
     ni = vf.n_imp
-    if start == "rotating":
+    if start in ("rotating", "straight"):
         tob = bit_torque(vf.bit_model, vf.spin, vf.bit_static, vf.bit_ratio, vf.bit_lambda,
                          speed_width=vf.angular_width, decay_speed=vf.coulomb_decay)
         qt = (vf.spin * m.f0_per_spin + m.tor_rows[vf.bit_row] * tob) / m.lam_tor
         qdt = jnp.zeros_like(qt)
         body = vf.spin
-        qv, qw, dv, dw = unbalance_orbit(vf, qt)
+        if start == "rotating":
+            qv, qw, dv, dw = unbalance_orbit(vf, qt)
+        else:
+            qv = qw = dv = dw = jnp.zeros(nl)
     elif start == "rest":
         qt = jnp.zeros_like(m.lam_tor)
         qdt = -vf.spin * m.rigid_tor  # absolute speed zero at every free node
@@ -278,7 +286,7 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
 
         return initial_guess(vf)
     else:
-        raise ValueError(f"start: must be 'rest', 'rotating' or 'riding', got {start!r}")
+        raise ValueError(f"start: must be one of {', '.join(map(repr, STARTS))}, got {start!r}")
     q, qd = jnp.concatenate([qv, qw, qt]), jnp.concatenate([dv, dw, qdt])
     # Each impactor at the centre of its cup and moving with it: the cups are displaced and
     # moving on the unbalance orbit of the "rotating" start.

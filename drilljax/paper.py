@@ -71,12 +71,12 @@ class SteadyRun:
     label: str
 
 
-# The paper's ROB amplitudes with impactors are those of the wall-riding whirl; drilljax's
-# transients (RUNS) end on another motion, the impactors chattering (docs/assumptions.md, ROB
-# rows). The riding impactors roll without slip, so the whirl's stability hangs on the friction
-# law's slope at zero slip, which the sliding smoothing width sets: at the default 10 mm/s it is
-# unstable (+0.034 and +0.107 /s), from 1 mm/s on stable and settled (-0.063 and -0.060 /s at
-# 1 and 0.2 mm/s alike). Its amplitudes do not depend on the width.
+# The paper's ROB amplitudes with impactors are those of the wall-riding whirl, where drilljax's
+# ROB transients (RUNS) settle after some 100 s (docs/assumptions.md, ROB rows). The riding
+# impactors roll without slip, so the whirl's stability hangs on the friction law's slope at zero
+# slip, which the sliding smoothing width sets: at the default 10 mm/s it is unstable (+0.034 and
+# +0.107 /s; the 143 kg transient chatters about it), from 1 mm/s on stable and settled (-0.063
+# and -0.060 /s at 1 and 0.2 mm/s alike). Its amplitudes do not depend on the width.
 RIDING_SMOOTHING = "smoothing.sliding_speed=0.001"
 STEADY_RUNS = [
     SteadyRun("rob-286-riding", "rob", (EVEN, RIDING_SMOOTHING),
@@ -88,8 +88,11 @@ STEADY_RUNS = [
 
 RUNS = [
     Run("rob-none", "rob", ("impactors.enabled=false",), "ROB 119 rpm, no impactors"),
-    Run("rob-286", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm"),
-    Run("rob-143", "rob", (HALF, "operation.rpm=117.0"), "ROB 117 rpm, 143 kg, d = 10 mm"),
+    # With impactors the ROB whirl settles slowly, with a time constant of about 15 s (the
+    # whirl mode's own damping): after 10 s B is still 23 % above its settled value, after 100 s
+    # within 0.1 %, on the wall-riding whirl (docs/assumptions.md, ROB rows).
+    Run("rob-286", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm", 100.0),
+    Run("rob-143", "rob", (HALF, "operation.rpm=117.0"), "ROB 117 rpm, 143 kg, d = 10 mm", 100.0),
     Run("rob-d10r", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm, random start", ensemble="rob-clearance"),
     Run("rob-d20r", "rob", (EVEN, "impactors.clearance=0.02"), "ROB 119 rpm, 286 kg, d = 20 mm, random start",
         ensemble="rob-clearance"),
@@ -219,8 +222,8 @@ CLAIMS = [
           lambda s: s["rob-143-riding"]["stable"], kind="trend"),
     Claim("ROB: impactors reduce whirl at B and C", "yes",
           lambda s: all(s["rob-286"]["amplitude_mm"][p] < s["rob-none"]["amplitude_mm"][p] for p in "BC"), kind="trend"),
-    Claim("ROB: 286 kg suppresses more than 143 kg (B)", "yes",
-          lambda s: s["rob-286"]["amplitude_mm"]["B"] < s["rob-143"]["amplitude_mm"]["B"], kind="trend"),
+    Claim("ROB: 286 kg suppresses more than 143 kg (B and C)", "yes",
+          lambda s: all(s["rob-286"]["amplitude_mm"][p] < s["rob-143"]["amplitude_mm"][p] for p in "BC"), kind="trend"),
     Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at B (amplitude d30 - d20)", "yes",
           _paired("rob-clearance", "amplitude_B", 0.03, 0.02), "mm", kind="paired"),
     Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at C (amplitude d30 - d20)", "yes",

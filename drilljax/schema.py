@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+STARTS = ("rest", "rotating", "straight", "riding")  # `simulation.start`: `drilljax.dynamics.initial_state`
+
 
 @dataclass(frozen=True)
 class Key:
@@ -101,10 +103,12 @@ SCHEMA: dict = {
         "solver": Key("choice", "-", "Runge-Kutta scheme (diffrax).", "tsit5", choices=("tsit5", "dopri5", "dopri8", "bosh3")),
         "start": Key("choice", "-", "`rest`: the string and bit start at rest while the top drive turns at "
                       "`operation.rpm` (spud-in; the bit starts stuck). `rotating`: steady rotation at that "
-                      "speed, wound up by the mean mud drag and sliding bit torque. `riding`: that rotation "
-                      "whirling synchronously with every impactor riding its wall on the outer side (the "
-                      "linear estimate `drilljax.steady` starts Newton from).", "rest",
-                      choices=("rest", "rotating", "riding")),
+                      "speed, wound up by the mean mud drag and sliding bit torque, whirling on the linear "
+                      "unbalance orbit, each impactor in the middle of its cup and moving with it. `straight`: "
+                      "that rotation with the string straight and still laterally, so that the whirl builds "
+                      "up from zero. `riding`: that rotation whirling synchronously with every impactor riding "
+                      "its wall on the outer side (the linear estimate `drilljax.steady` starts Newton from).",
+                      "rest", choices=STARTS),
         "lateral_modes": Key("int", "-", "Bending modes kept per plane in the reduced model.", 32, "positive"),
         "torsional_modes": Key("int", "-", "Torsional modes kept in the reduced model.", 8, "positive"),
         "stick_threshold": Key("float", "-", "Stick-slip if the bit speed falls below this fraction of the "

@@ -48,6 +48,24 @@ def test_rotating_start_puts_each_impactor_in_the_middle_of_its_cup(name):
     assert float(jnp.max(f.contact["normal_force"])) == 0.0
 
 
+def test_straight_start_is_the_rotating_start_without_its_whirl():
+    """The "straight" start has the "rotating" start's torsion, with the string straight and
+    still laterally and each impactor at rest at the centre of its cup, spinning with the collar."""
+    vf = build_vector_field(build(load_case_dict("rob")))
+    straight, rotating = initial_state(vf, "straight"), initial_state(vf, "rotating")
+    nl = 2 * vf.n_lat
+    assert float(jnp.max(jnp.abs(rotating.q[:nl]))) > 0.0  # the rotating start does whirl
+    np.testing.assert_array_equal(straight.q[:nl], 0.0)
+    np.testing.assert_array_equal(straight.qd[:nl], 0.0)
+    np.testing.assert_array_equal(straight.q[nl:], rotating.q[nl:])
+    np.testing.assert_array_equal(straight.qd[nl:], rotating.qd[nl:])
+    np.testing.assert_array_equal(straight.imp_pos, 0.0)
+    np.testing.assert_array_equal(straight.imp_vel, 0.0)
+    np.testing.assert_allclose(straight.imp_spin, vf.spin, rtol=1e-15)
+    with pytest.raises(ValueError, match="straight"):
+        initial_state(vf, "sideways")
+
+
 def _run(vf, y0, rtol, T=1.0):
     sol = solve(vf, y0, 0.0, T, jnp.linspace(0, T, 1001), rtol=rtol, atol=rtol * 1e-3, max_steps=10**6)
     assert int(sol.result._value) == 0
@@ -385,28 +403,21 @@ def test_convergence_under_refinement():
         assert r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
 
 
-# The paper's ROB impactors (286 kg, d = 10 mm) cut the whirl at 119 rpm by a third; drilljax's
-# do not: with every impactor starting in the middle of its cup they chatter and leave the
-# whirl as it was (8 s: B 17.99 against 17.95 mm; 10 s: B 17.55 against 18.0 mm, C 10.51 against
-# 9.4 mm; 36 random starts agree). The paper's figures are those of the wall-riding whirl
-# (tests/test_steady.py::test_rob_riding_whirl_is_the_papers_whirl), which no start tried reaches,
-# so the ROB cases are expected to fail (strict: a pass is reported, and the mark must then go).
-ROB_NOT_REPRODUCED = pytest.mark.xfail(strict=True, reason="ROB impactors at d = 10 mm do not reduce the whirl "
-                                       "in drilljax (docs/assumptions.md, ROB rows)")
-
-
-@pytest.mark.parametrize("case_name, point, extra", [
-    pytest.param("rob", "B", [], marks=ROB_NOT_REPRODUCED),
-    pytest.param("rob", "C", [], marks=[pytest.mark.slow, ROB_NOT_REPRODUCED]),  # the same run as rob-B, read at C
-    ("da", "D", ["simulation.duration=6.0"]),
-])
-def test_impactors_reduce_whirl_at_critical_speed(case_name, point, extra):
-    base = ["simulation.duration=8.0"] + extra
+# The paper's ROB impactors (286 kg, d = 10 mm) cut the whirl at 119 rpm by a third. drilljax's
+# do so too, but slowly: the whirl settles with a time constant of about 15 s, from the case's
+# start (on the linear orbit without impactors, 18.0 / 9.4 mm at B / C) onto the wall-riding
+# whirl (14.31 / 7.65 mm after 100 s). Measured at B / C over the last 2 s: 17.55 / 10.51 mm
+# after 10 s (C still above the no-impactor 9.4 mm), 15.20 / 8.44 mm after 30 s.
+@pytest.mark.parametrize("case_name, points, duration", [("rob", "BC", 30.0), ("da", "D", 6.0)])
+def test_impactors_reduce_whirl_at_critical_speed(case_name, points, duration):
     amp = {}
     for on in (True, False):
-        case = drilljax.load_case(case_name, base + [f"impactors.enabled={'true' if on else 'false'}"])
-        amp[on] = float(amplitude(case, simulate(case), point))
-    assert amp[True] < 0.95 * amp[False]  # measured: D -39 % (8 s); B +0.2 % (ROB, expected to fail)
+        case = drilljax.load_case(case_name, [f"simulation.duration={duration}",
+                                              f"impactors.enabled={'true' if on else 'false'}"])
+        res = simulate(case)
+        amp[on] = {p: float(amplitude(case, res, p)) for p in points}
+    for p in points:  # measured: ROB B -16 %, C -11 % (30 s); DA D -11 % (6 s; 10.14 against 11.43 mm)
+        assert amp[True][p] < 0.95 * amp[False][p], (p, amp)
 
 
 def test_contact_fraction_and_impact_rate_count_the_window_only():
