@@ -127,7 +127,10 @@ RUNS = [
 # borrows a key only: its spin scales its impactors' start speeds, and no ensemble runs its case.
 ENSEMBLES = [
     # 36 starts: with 12 the 20-against-30 mm difference at C (about 0.3 mm of 10) had a standard
-    # error of 0.21 mm, three times too wide to resolve it; the others resolve with 12.
+    # error of 0.21 mm, three times too wide to resolve it; the others resolve with 12. The runs
+    # last 10 s, so they judge the trends on the settling whirl: 100 s runs of all 108 (about 3
+    # CPU hours) were not made; one start run for 100 s keeps the amplitude trends
+    # (docs/assumptions.md, clearance row).
     Ensemble("rob-clearance", "rob", (EVEN,), "impactors.clearance", (0.01, 0.02, 0.03),
              "ROB 119 rpm, 286 kg, d = 10 / 20 / 30 mm, random impactor starts", members=36),
     Ensemble("da-even-random", "da", (EVEN,), "impactors.clearance", (0.01,),
