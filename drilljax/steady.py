@@ -261,8 +261,10 @@ def steady_gradient(case_fn, params, metric: str = "rms_D"):
 
     Returns a `drilljax.gradients.GradientEstimate` (``method="steady"``, zero standard error:
     the derivative is exact to the Newton tolerance). It is **flagged** when the fixed point
-    was not reached or is unstable: a transient would not go there, so its slope says nothing
-    about the motion.
+    was not reached or is unstable: a transient need not go there or stay there, so its slope
+    need not be the motion's (ROB at 10 mm is the exception found so far: at the default
+    smoothing its riding whirl is unstable through a small contact vibration, and transients
+    settle on its amplitudes all the same).
     """
     from .gradients import GradientEstimate
 
