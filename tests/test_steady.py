@@ -204,7 +204,8 @@ def test_stribeck_steady_rotation_grows_at_the_torsional_closed_form(metrics_fn,
     ``slope phi_B^2 / 2`` (to 1.4e-5); the damper takes off only a twentieth of it, since its
     support friction, smoothed, nearly locks it to the collar."""
     case = dj.load_case("da-long", ["bit.model='stribeck'", "impactors.enabled=false", "operation.wob=3000.0",
-                                    f"torsional_damper.enabled={str(damper).lower()}"])
+                                    f"torsional_damper.enabled={str(damper).lower()}",
+                                    "simulation.lateral_modes=4"])  # the lateral motion plays no part
     vf = build_vector_field(case)
     s = metrics_fn(case)
     assert bool(s["ok"]) and not bool(s["stable"])
