@@ -136,7 +136,6 @@ METRICS = {
     "residual": ("", "largest absolute entry of the fixed-point residual, the turning-frame state derivative "
                      "(mixed units)"),
 }
-METRIC_UNITS = {name: unit for name, (unit, _) in METRICS.items()}
 
 
 def metric_attrs(name: str) -> dict:
