@@ -116,16 +116,16 @@ def metric_arrays(case: Case, result: Result) -> dict:
 
 
 # Unit and meaning of every metric a sweep stores (`metric_arrays`, and the steady method's
-# `drilljax.steady.steady_metrics`); "amplitude" and "rms" stand for their per-point names.
+# `drilljax.steady.steady_metrics`); "amplitude" and "rms" stand for their per-point names. The
+# metrics that are also objectives take their meaning from the objectives' table (`_DOCS`).
 METRICS = {
-    "amplitude": ("m", "whirl amplitude: largest radial displacement over the final window"),
-    "rms": ("m", "RMS radial displacement over the final window"),
+    "amplitude": ("m", f"whirl amplitude: {_DOCS['whirl_peak'][1]}"),
+    "rms": ("m", _DOCS["whirl_rms"][1]),
     "bit_speed_min": ("rad/s", "lowest bit speed over the final window"),
     "bit_speed_max": ("rad/s", "highest bit speed over the final window"),
     "bit_speed_mean": ("rad/s", "mean bit speed over the final window"),
-    "stick_slip": ("1", "stick-slip severity: RMS of (bit speed - top-drive speed) / top-drive speed over the final "
-                   "window (not the yes/no flag of `drilljax simulate`)"),
-    "contact_force_peak": ("N", "largest impactor normal force over the final window"),
+    "stick_slip": ("1", f"stick-slip severity: {_DOCS['stick_slip'][1]} (not the yes/no flag of `drilljax simulate`)"),
+    "contact_force_peak": ("N", _DOCS["contact_force_peak"][1]),
     "impact_rate": ("1/s", "contact onsets per impactor and second over the final window"),
     "contact_fraction": ("1", "share of impactor samples in contact over the final window"),
     "steps": ("1", "solver steps (transient) or Newton steps (steady)"),
