@@ -189,6 +189,10 @@ def cmd_modes(args):
     print(f"least stable root: re {ls['eigenvalue'][0]:+.4f} 1/s, im {ls['eigenvalue'][1]:.4f} rad/s"
           + ("" if ls["oscillatory"] else " (not oscillatory: a divergence if re > 0)")
           + (": stable" if ls["stable"] else ": UNSTABLE"))
+    so = res["slowest_overdamped"]
+    if so is not None:
+        print(f"slowest overdamped root: re {so['real_part']:+.4f} 1/s (time constant {so['time_constant_s']:.3g} s;"
+              " a transient that does not oscillate, not listed above)")
     print(f"critical speeds in {args.rpm_range[0]:g}-{args.rpm_range[1]:g} rpm:")
     for e in res["critical_speeds"]:
         print(f"  {e['rpm']:9.2f} rpm  {e['kind']}" + (f" {e['whirl']}" if e["whirl"] else ""))

@@ -187,6 +187,14 @@ def _oscillatory(lam):
     return jnp.imag(lam) > jnp.sqrt(1.0 - OVERDAMPED_RATIO**2) * jnp.abs(lam)
 
 
+def _slowest_overdamped(lam):
+    """Real part (1/s) of the overdamped root (damping ratio of at least `OVERDAMPED_RATIO`,
+    so negative) that decays slowest, NaN where there is none. A real positive root (a
+    divergence) is not overdamped: `Modes.least_stable` reports it."""
+    over = (-jnp.real(lam) >= OVERDAMPED_RATIO * jnp.abs(lam)) & (jnp.abs(lam) > 0)  # decaying, real
+    return jnp.where(jnp.any(over), jnp.max(jnp.where(over, jnp.real(lam), -jnp.inf)), jnp.nan)
+
+
 class Modes(eqx.Module):
     """Complex modes of the damped, rotating system, ordered by frequency.
 
@@ -196,6 +204,10 @@ class Modes(eqx.Module):
     flag is false. `least_stable` is the root with the largest real part among all
     ``2n``, oscillatory or not, so that a divergence (a real positive root, e.g. a string
     buckled by its weight on bit) is not lost with the overdamped roots.
+    `slowest_overdamped` is the real part of the overdamped root that decays slowest (NaN
+    where none is overdamped): a transient that does not oscillate, such as the hanging
+    `rob` string's orbit centre drifting back to the axis, takes ``-1 / slowest_overdamped``
+    seconds per factor e to die out, which can be far longer than any mode in the list.
     """
 
     eigenvalues: Complex[Array, " n"]  # rad/s, lambda = sigma + i omega_d
@@ -203,6 +215,7 @@ class Modes(eqx.Module):
     forward: Float[Array, " n"]  # share of forward-whirl motion in the lateral part
     shapes: Complex[Array, "n dof"]  # physical DOF amplitudes (all DOFs, constrained = 0)
     least_stable: Complex[Array, ""]  # rad/s, the root of largest real part (of all 2n)
+    slowest_overdamped: Float[Array, ""]  # 1/s, real part of the slowest overdamped root; NaN if none
 
     @property
     def frequency_hz(self):
@@ -289,6 +302,7 @@ def _complex_modes(case, rpm, method, n_lateral, n_torsional, n_axial) -> Modes:
     # grad of the (simple) eigenvalues works, as documented above.
     lam, Z = jax.lax.linalg.eig(A, compute_left_eigenvectors=False, enable_eigvec_derivs=True)
     least_stable = lam[jnp.argmax(jnp.real(lam))]
+    slowest_overdamped = _slowest_overdamped(lam)
     # Keep one of each conjugate pair, by frequency; overdamped (real) roots and
     # the conjugates sort last and are marked by a non-positive frequency.
     key = jnp.where(_oscillatory(lam), jnp.imag(lam), jnp.inf)
@@ -309,7 +323,8 @@ def _complex_modes(case, rpm, method, n_lateral, n_torsional, n_axial) -> Modes:
     forward = fwd / jnp.maximum(fwd + bwd, 1e-300)
     n_dof = NODE_DOFS * case.n_nodes
     shapes = jnp.zeros((x.shape[0], n_dof), dtype=x.dtype).at[:, free].set(x)
-    return Modes(eigenvalues=lam, fractions=frac, forward=forward, shapes=shapes, least_stable=least_stable)
+    return Modes(eigenvalues=lam, fractions=frac, forward=forward, shapes=shapes, least_stable=least_stable,
+                 slowest_overdamped=slowest_overdamped)
 
 
 def b_pos(grp: np.ndarray, g: int) -> np.ndarray:

@@ -88,9 +88,11 @@ STEADY_RUNS = [
 
 RUNS = [
     Run("rob-none", "rob", ("impactors.enabled=false",), "ROB 119 rpm, no impactors"),
-    # With impactors the ROB whirl settles slowly, with a time constant of about 15 s (the
-    # whirl mode's own damping): after 10 s B is still 23 % above its settled value, after 100 s
-    # within 0.1 %, on the wall-riding whirl (docs/assumptions.md, ROB rows).
+    # With impactors the ROB whirl settles slowly, at the hanging string's overdamped pendulum
+    # root (-0.063 /s, a 15.8 s time constant; `drilljax modes rob` prints it): the first impacts
+    # push the orbit's centre off the axis and it drifts back at that rate. After 10 s B is still
+    # 23 % above its settled value, after 100 s within 0.1 %, on the wall-riding whirl
+    # (docs/assumptions.md, ROB rows).
     Run("rob-286", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm", 100.0),
     Run("rob-143", "rob", (HALF, "operation.rpm=117.0"), "ROB 117 rpm, 143 kg, d = 10 mm", 100.0),
     Run("rob-d10r", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm, random start", ensemble="rob-clearance"),

@@ -55,6 +55,16 @@ def least_stable_report(modes: Modes) -> dict:
                 stable=not is_unstable(lam))
 
 
+def slowest_overdamped_report(modes: Modes) -> dict | None:
+    """The overdamped root that decays slowest (`Modes.slowest_overdamped`): its real part
+    (1/s) and the time constant ``-1 / re`` (s) of a transient in it; None if no root is
+    overdamped."""
+    re = float(np.asarray(modes.slowest_overdamped))
+    if not np.isfinite(re):
+        return None
+    return dict(real_part=re, time_constant_s=-1.0 / re)
+
+
 def modes_report(case: Case, modes: Modes, count: int, shapes: bool = False) -> list[dict]:
     lam = np.asarray(modes.eigenvalues)
     valid = np.asarray(modes.valid)
@@ -116,6 +126,7 @@ def modal_analysis(case: Case, rpm=None, count: int = 20, shapes: bool = False,
         rpm=rpm,
         modes=modes_report(case, modes, count, shapes),
         least_stable=least_stable_report(modes),
+        slowest_overdamped=slowest_overdamped_report(modes),
         critical_speeds=critical_speeds_report(case, *rpm_range, shapes=shapes, critical=critical),
     )
 

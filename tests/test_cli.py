@@ -117,11 +117,14 @@ def test_a_buckled_string_is_reported_unstable(capsys):
     assert ls["stable"] is False and ls["oscillatory"] is False
     assert ls["eigenvalue"][0] > 0.1 and abs(ls["eigenvalue"][1]) < 1e-3 * ls["eigenvalue"][0]
     assert not any(m["unstable"] for m in res["modes"])  # every oscillatory mode is damped
+    assert res["slowest_overdamped"]["real_part"] < 0  # a divergence is not an overdamped root
     full = complex(drilljax.complex_modes(case, method="full").least_stable)
     assert full.real == pytest.approx(ls["eigenvalue"][0], rel=1e-3)
     # At the paper's 20.6 kN the string is stable; with Kxy = 7 kN/m the least stable root is
     # the collar's forward whirl mode of the table.
-    assert drilljax.modal_analysis(drilljax.load_case("da"))["least_stable"]["stable"] is True
+    da = drilljax.modal_analysis(drilljax.load_case("da"))
+    assert da["least_stable"]["stable"] is True
+    assert da["slowest_overdamped"] is None  # on bottom every root oscillates (the lowest at zeta 0.9988)
     kxy = drilljax.modal_analysis(drilljax.load_case("da", ["cross_coupling.kxy=7000.0"]), 93.0, count=40)
     unstable = [m for m in kxy["modes"] if m["unstable"]]
     assert len(unstable) == 1 and unstable[0]["eigenvalue"] == kxy["least_stable"]["eigenvalue"]
@@ -187,7 +190,12 @@ def test_modes_json(capsys, rob):
     assert rc == 0 and err == ""
     assert len(out.strip().splitlines()) == 1
     res = json.loads(out)
-    assert set(res) == {"case", "rpm", "modes", "critical_speeds", "attached_impactors", "least_stable"}
+    assert set(res) == {"case", "rpm", "modes", "critical_speeds", "attached_impactors", "least_stable",
+                        "slowest_overdamped"}
+    # the hanging string's mud-damped pendulum root, which the table of oscillatory modes leaves out
+    slow = res["slowest_overdamped"]
+    assert slow["real_part"] < 0 and slow["time_constant_s"] == pytest.approx(-1 / slow["real_part"], rel=1e-12)
+    assert slow["real_part"] > max(m["eigenvalue"][0] for m in res["modes"])  # slower than every listed mode
     assert res["least_stable"]["stable"] is True and res["least_stable"]["eigenvalue"][0] < 1e-9 * np.hypot(
         *res["least_stable"]["eigenvalue"])  # undamped modes sit on the axis up to round-off
     assert res["case"] == "rob" and res["rpm"] == 119.0 and res["attached_impactors"] is False
@@ -230,6 +238,7 @@ def test_modes_shapes_and_text(capsys, rob):
     assert rc == 0
     assert out.startswith("case rob at 119 rpm") and "critical speeds in 0-300 rpm:" in out
     assert "lateral forward" in out
+    assert "slowest overdamped root: re -0.0631 1/s (time constant 15.8 s;" in out
 
 
 def test_plots_are_png(capsys, tmp_path):

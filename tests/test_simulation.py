@@ -11,8 +11,8 @@ import pytest
 import drilljax
 from drilljax.casefile import build, load_case_dict
 from drilljax.dynamics import build_vector_field, initial_state
-from drilljax.metrics import amplitude, summary
-from drilljax.simulate import simulate, solve
+from drilljax.metrics import amplitude, point_rows, summary
+from drilljax.simulate import check, simulate, solve
 
 CONSERVATIVE = [
     "operation.rpm=0.0", "sections.drill_pipe.lateral_damping=0.0", "sections.drill_collar.lateral_damping=0.0",
@@ -403,8 +403,37 @@ def test_convergence_under_refinement():
         assert r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
 
 
+def test_rob_orbit_centre_drifts_back_at_the_slowest_overdamped_root():
+    """The hanging `rob` string's pendulum motion is overdamped by the mud: its slowest root is
+    real, -0.063 /s (a 15.8 s time constant), against -0.95 /s for the whirl modes. So a run
+    whose orbit starts off the axis, as from a straight string (the synchronous orbit is
+    reached only on average), whirls about a centre that drifts back at that slow rate. The
+    centre, fitted over 2 s windows together with the synchronous whirl, must shrink by
+    ``exp(re * 10 s)`` between 8-10 s and 18-20 s."""
+    case = drilljax.load_case("rob", ["impactors.enabled=false", "simulation.start='straight'"])
+    root = float(drilljax.complex_modes(case).slowest_overdamped)
+    assert -0.1 < root < -0.03  # measured: -0.0631 /s
+    res = check(simulate(case, 20.0))
+    ts = np.asarray(res.ts)
+    xy = np.asarray(res.outputs["lateral"])[:, point_rows(case, res, ("C",))["C"]]
+    spin = case.operation.rpm * np.pi / 30
+
+    def centre(a):
+        m = (ts >= a) & (ts <= a + 2.0)
+        t = ts[m] - (a + 1.0)
+        basis = np.stack([np.ones_like(t), np.cos(spin * t), np.sin(spin * t)], -1)
+        coef = np.linalg.lstsq(basis, xy[m], rcond=None)[0]
+        return np.hypot(*coef[0])  # the constant term in each plane
+
+    early, late = centre(8.0), centre(18.0)
+    assert early > 5e-3  # an offset of millimetres, not round-off (measured: 16.5 mm at C)
+    rate = np.log(late / early) / 10.0
+    assert rate == pytest.approx(root, rel=1e-3), (rate, root)  # measured: 4e-5 apart
+
+
 # The paper's ROB impactors (286 kg, d = 10 mm) cut the whirl at 119 rpm by a third. drilljax's
-# do so too, but slowly: the whirl settles with a time constant of about 15 s, from the case's
+# do so too, but slowly: the whirl settles at the overdamped pendulum root (15.8 s, the test
+# above), from the case's
 # start (on the linear orbit without impactors, 18.0 / 9.4 mm at B / C) onto the wall-riding
 # whirl (14.31 / 7.65 mm after 100 s). Measured at B / C over the last 2 s: 17.55 / 10.51 mm
 # after 10 s (C still above the no-impactor 9.4 mm), 15.20 / 8.44 mm after 30 s.
