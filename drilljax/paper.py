@@ -95,11 +95,12 @@ RUNS = [
     # (docs/assumptions.md, ROB rows).
     Run("rob-286", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm", 100.0),
     Run("rob-143", "rob", (HALF, "operation.rpm=117.0"), "ROB 117 rpm, 143 kg, d = 10 mm", 100.0),
-    Run("rob-d10r", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm, random start", ensemble="rob-clearance"),
+    # The clearance comparison's first start, as long as its ensemble (ENSEMBLES).
+    Run("rob-d10r", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm, random start", 60.0, ensemble="rob-clearance"),
     Run("rob-d20r", "rob", (EVEN, "impactors.clearance=0.02"), "ROB 119 rpm, 286 kg, d = 20 mm, random start",
-        ensemble="rob-clearance"),
+        60.0, ensemble="rob-clearance"),
     Run("rob-d30r", "rob", (EVEN, "impactors.clearance=0.03"), "ROB 119 rpm, 286 kg, d = 30 mm, random start",
-        ensemble="rob-clearance"),
+        60.0, ensemble="rob-clearance"),
     Run("da-none", "da", OFF, "DA 91 rpm Coulomb, no dampers"),
     Run("da-even", "da", (EVEN,), "DA 91 rpm Coulomb, even masses, mu_A = 0.002, random start",
         ensemble="da-even-random"),
@@ -128,13 +129,14 @@ RUNS = [
 # the ensembles below measure how much the result depends on which. The Kxy run (93 rpm)
 # borrows a key only: its spin scales its impactors' start speeds, and no ensemble runs its case.
 ENSEMBLES = [
-    # 36 starts: with 12 the 20-against-30 mm difference at C (about 0.3 mm of 10) had a standard
-    # error of 0.21 mm, three times too wide to resolve it; the others resolve with 12. The runs
-    # last 10 s, so they judge the trends on the settling whirl: 100 s runs of all 108 (about 3
-    # CPU hours) were not made; one start run for 100 s keeps the amplitude trends
+    # 60 s runs: the ROB whirl settles at the overdamped pendulum root (15.8 s, see RUNS), so
+    # after 10 s every clearance is still far from settled (C at 10 mm: 10.30 mm after 10 s,
+    # 7.75 mm after 60 s; B's spread over the starts falls from 0.52 to 0.02 mm). 12 starts:
+    # settled, each trend but C at 20 against 30 mm resolves with them, and that one is about
+    # zero (-0.03 +- 0.11 mm after 60 s), not a small effect that more starts would resolve
     # (docs/assumptions.md, clearance row).
     Ensemble("rob-clearance", "rob", (EVEN,), "impactors.clearance", (0.01, 0.02, 0.03),
-             "ROB 119 rpm, 286 kg, d = 10 / 20 / 30 mm, random impactor starts", members=36),
+             "ROB 119 rpm, 286 kg, d = 10 / 20 / 30 mm, random impactor starts", members=12, duration=60.0),
     Ensemble("da-even-random", "da", (EVEN,), "impactors.clearance", (0.01,),
              "DA 91 rpm Coulomb, even masses, d = 10 mm, random impactor starts", members=6, quick_members=2),
     Ensemble("da-mode-random", "da", (MODE,), "impactors.clearance", (0.01,),
@@ -239,6 +241,13 @@ CLAIMS = [
           "yes", _paired("rob-clearance", "impact_rate", 0.02, 0.03), "1/s", kind="paired"),
     Claim("ROB, random starts: impacts more frequent at d = 10 mm than at 20 mm (impact rate d10 - d20)",
           "yes", _paired("rob-clearance", "impact_rate", 0.01, 0.02), "1/s", kind="paired"),
+    # The paper's evidence for "collides more frequently" is a collision-state plot (1 in contact,
+    # 0 not; Figs 12-13), which shows how much of the time an impactor touches as well as how
+    # often it starts to: riding its wall, it touches nearly all the time and starts few contacts.
+    Claim("ROB, random starts: in contact more of the time at d = 20 mm than at 30 mm (contact fraction d20 - d30)",
+          "yes", _paired("rob-clearance", "contact_fraction", 0.02, 0.03), "", kind="paired"),
+    Claim("ROB, random starts: in contact more of the time at d = 10 mm than at 20 mm (contact fraction d10 - d20)",
+          "yes", _paired("rob-clearance", "contact_fraction", 0.01, 0.02), "", kind="paired"),
     Claim("DA amplitude at D, no dampers", 14.0, _amp("da-none", "D"), "mm"),
     Claim("DA amplitude at D, even masses (mean of random impactor starts)", 7.0,
           _mean("da-even-random", "amplitude_D"), "mm", kind="mean"),

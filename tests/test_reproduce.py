@@ -35,15 +35,16 @@ def _summaries(members: dict) -> dict:
 B = [[17.0, 18.0, 17.5, 18.5], [15.0, 16.5, 15.0, np.nan], [17.0, 18.0, 17.0, 16.0]]
 C = [[10.0, 11.0, 10.0, 10.5], [9.0, 9.5, 9.5, 9.0], [9.5, 9.0, 9.6, 8.8]]
 RATE = [[5.0, 6.0, 5.5, 6.0], [3.0, 3.5, 3.0, 3.2], [2.0, 2.2, 1.8, 2.1]]
+FRAC = [[0.98, 0.97, 0.99, 0.98], [0.06, 0.07, 0.05, 0.06], [0.07, 0.02, 0.08, 0.03]]  # 20 vs 30: mixed
 
 
 def test_paired_claims_are_per_start_differences():
     """Each ensemble claim is judged on the mean and standard error of the per-start
     difference between two clearances, skipping starts that failed (NaN) at either."""
-    rows = rp.compare(_summaries({"amplitude_B": B, "amplitude_C": C, "impact_rate": RATE}))
+    rows = rp.compare(_summaries({"amplitude_B": B, "amplitude_C": C, "impact_rate": RATE, "contact_fraction": FRAC}))
     paired = [r for r in rows if "verdict" in r]
-    assert len(paired) == len(ROB_PAIRED) == 5
-    assert len(rows) == 5  # claims on runs and ensembles that are missing are left out
+    assert len(paired) == len(ROB_PAIRED) == 7
+    assert len(rows) == 7  # claims on runs and ensembles that are missing are left out
     by = {r["claim"]: r for r in paired}
     b30 = by["ROB, random starts: d = 20 mm suppresses more than d = 30 mm at B (amplitude d30 - d20)"]
     d = np.array(B[2][:3]) - np.array(B[1][:3])  # the fourth start failed at d = 20 mm
@@ -58,6 +59,11 @@ def test_paired_claims_are_per_start_differences():
     c10 = by["ROB, random starts: d = 10 mm leaves more whirl at C than d = 20 mm (amplitude d10 - d20)"]
     assert c10["difference"] == pytest.approx(1.125) and c10["verdict"] == "holds"
     assert [r["verdict"] for r in paired if "impact rate" in r["claim"]] == ["holds", "holds"]
+    frac = {r["claim"].split(": ")[1].split(" (")[0]: r for r in paired if "contact fraction" in r["claim"]}
+    assert frac["in contact more of the time at d = 10 mm than at 20 mm"]["verdict"] == "holds"
+    f20 = frac["in contact more of the time at d = 20 mm than at 30 mm"]
+    df = np.array(FRAC[1]) - np.array(FRAC[2])
+    assert f20["difference"] == pytest.approx(df.mean(), abs=1e-4) and f20["verdict"] == "unresolved"
     # a difference of the wrong sign fails
     flipped = rp.compare(_summaries({"amplitude_B": B, "amplitude_C": C, "impact_rate": RATE[::-1]}))
     assert [r["verdict"] for r in flipped if "impact rate" in r["claim"]] == ["fails", "fails"]
