@@ -132,9 +132,10 @@ ENSEMBLES = [
     # 60 s runs: the ROB whirl settles at the overdamped pendulum root (15.8 s, see RUNS), so
     # after 10 s every clearance is still far from settled (C at 10 mm: 10.30 mm after 10 s,
     # 7.75 mm after 60 s; B's spread over the starts falls from 0.52 to 0.02 mm). 12 starts:
-    # settled, each trend but C at 20 against 30 mm resolves with them, and that one is about
-    # zero (-0.03 +- 0.11 mm after 60 s), not a small effect that more starts would resolve
-    # (docs/assumptions.md, clearance row).
+    # settled, each trend but C at 20 against 30 mm resolves with them; that one is small if
+    # it is there at all (-0.03 to +0.34 mm of about 7 in two evaluations of the same starts,
+    # whose settled motion at 20 and 30 mm is chaotic down to rounding; docs/assumptions.md,
+    # clearance row).
     Ensemble("rob-clearance", "rob", (EVEN,), "impactors.clearance", (0.01, 0.02, 0.03),
              "ROB 119 rpm, 286 kg, d = 10 / 20 / 30 mm, random impactor starts", members=12, duration=60.0),
     Ensemble("da-even-random", "da", (EVEN,), "impactors.clearance", (0.01,),
