@@ -405,11 +405,11 @@ def test_convergence_under_refinement():
 
 def test_rob_orbit_centre_drifts_back_at_the_slowest_overdamped_root():
     """The hanging `rob` string's pendulum motion is overdamped by the mud: its slowest root is
-    real, -0.063 /s (a 15.8 s time constant), against -0.95 /s for the whirl modes. So a run
-    whose orbit starts off the axis, as from a straight string (the synchronous orbit is
-    reached only on average), whirls about a centre that drifts back at that slow rate. The
-    centre, fitted over 2 s windows together with the synchronous whirl, must shrink by
-    ``exp(re * 10 s)`` between 8-10 s and 18-20 s."""
+    real, -0.063 /s (a 15.8 s time constant), against -0.95 /s for the whirl modes. Started
+    straight and still laterally, the string's difference from its unbalance orbit excites
+    every mode, the overdamped one too, so it whirls about a centre off the axis that drifts
+    back at that slow rate. The centre, fitted over 2 s windows together with the synchronous
+    whirl, must shrink by ``exp(re * 10 s)`` between 8-10 s and 18-20 s."""
     case = drilljax.load_case("rob", ["impactors.enabled=false", "simulation.start='straight'"])
     root = float(drilljax.complex_modes(case).slowest_overdamped)
     assert -0.1 < root < -0.03  # measured: -0.0631 /s
@@ -433,10 +433,9 @@ def test_rob_orbit_centre_drifts_back_at_the_slowest_overdamped_root():
 
 # The paper's ROB impactors (286 kg, d = 10 mm) cut the whirl at 119 rpm by a third. drilljax's
 # do so too, but slowly: the whirl settles at the overdamped pendulum root (15.8 s, the test
-# above), from the case's
-# start (on the linear orbit without impactors, 18.0 / 9.4 mm at B / C) onto the wall-riding
-# whirl (14.31 / 7.65 mm after 100 s). Measured at B / C over the last 2 s: 17.55 / 10.51 mm
-# after 10 s (C still above the no-impactor 9.4 mm), 15.20 / 8.44 mm after 30 s.
+# above), from the case's start (on the linear orbit without impactors, 18.0 / 9.4 mm at B / C)
+# onto the wall-riding whirl (14.31 / 7.65 mm after 100 s). Measured at B / C over the last 2 s:
+# 17.55 / 10.51 mm after 10 s (C still above the no-impactor 9.4 mm), 15.20 / 8.44 mm after 30 s.
 @pytest.mark.parametrize("case_name, points, duration", [("rob", "BC", 30.0), ("da", "D", 6.0)])
 def test_impactors_reduce_whirl_at_critical_speed(case_name, points, duration):
     amp = {}
