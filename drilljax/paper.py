@@ -134,8 +134,8 @@ ENSEMBLES = [
     # 7.75 mm after 60 s; B's spread over the starts falls from 0.52 to 0.02 mm). 12 starts:
     # settled, each trend but C at 20 against 30 mm resolves with them; that one is small if
     # it is there at all (-0.03 to +0.34 mm of about 7 in two evaluations of the same starts,
-    # whose settled motion at 20 and 30 mm is chaotic down to rounding; docs/assumptions.md,
-    # clearance row).
+    # whose settled motion at 20 and 30 mm is chaotic down to rounding; +0.04 +- 0.06 mm from
+    # 36 starts, about 2.4 CPU hours; docs/assumptions.md, clearance row).
     Ensemble("rob-clearance", "rob", (EVEN,), "impactors.clearance", (0.01, 0.02, 0.03),
              "ROB 119 rpm, 286 kg, d = 10 / 20 / 30 mm, random impactor starts", members=12, duration=60.0),
     Ensemble("da-even-random", "da", (EVEN,), "impactors.clearance", (0.01,),
