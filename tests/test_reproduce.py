@@ -59,9 +59,9 @@ def test_paired_claims_are_per_start_differences():
     c10 = by["ROB, random starts: d = 10 mm leaves more whirl at C than d = 20 mm (amplitude d10 - d20)"]
     assert c10["difference"] == pytest.approx(1.125) and c10["verdict"] == "holds"
     assert [r["verdict"] for r in paired if "impact rate" in r["claim"]] == ["holds", "holds"]
-    frac = {r["claim"].split(": ")[1].split(" (")[0]: r for r in paired if "contact fraction" in r["claim"]}
-    assert frac["in contact more of the time at d = 10 mm than at 20 mm"]["verdict"] == "holds"
-    f20 = frac["in contact more of the time at d = 20 mm than at 30 mm"]
+    f10 = by["ROB, random starts: in contact more of the time at d = 10 mm than at 20 mm (contact fraction d10 - d20)"]
+    assert f10["verdict"] == "holds"
+    f20 = by["ROB, random starts: in contact more of the time at d = 20 mm than at 30 mm (contact fraction d20 - d30)"]
     df = np.array(FRAC[1]) - np.array(FRAC[2])
     assert f20["difference"] == pytest.approx(df.mean(), abs=1e-4) and f20["verdict"] == "unresolved"
     # a difference of the wrong sign fails

@@ -11,7 +11,7 @@ import pytest
 import drilljax
 from drilljax.casefile import build, load_case_dict
 from drilljax.dynamics import build_vector_field, initial_state
-from drilljax.metrics import amplitude, point_rows, summary
+from drilljax.metrics import RPM, amplitude, point_rows, summary
 from drilljax.simulate import check, simulate, solve
 
 CONSERVATIVE = [
@@ -416,7 +416,7 @@ def test_rob_orbit_centre_drifts_back_at_the_slowest_overdamped_root():
     res = check(simulate(case, 20.0))
     ts = np.asarray(res.ts)
     xy = np.asarray(res.outputs["lateral"])[:, point_rows(case, res, ("C",))["C"]]
-    spin = case.operation.rpm * np.pi / 30
+    spin = case.operation.rpm * RPM
 
     def centre(a):
         m = (ts >= a) & (ts <= a + 2.0)
