@@ -6,10 +6,13 @@ window; stick-slip is flagged when the bit speed in that window falls below
 ``overspeed_threshold`` times it; impacts are contact onsets over the whole run;
 the impact rate counts contact onsets per impactor and second over the final
 window; the contact fraction is the share of the window an impactor spends
-touching its wall, averaged over the impactors. Both are read from the sampled
-contact state (``save_rate``): a contact shorter than the sample interval (a
-Hertz impact lasts about 1 ms) may fall between samples, so compare them only
-between runs saved at the same rate.
+touching its wall, averaged over the impactors; the impact speed is the mean
+speed at which the impactors approach their walls, along the line of centres,
+at the last sample before each contact onset in the final window (the input
+velocity of the paper's coefficient of restitution, Eq. 3). All three are read
+from the sampled contact state (``save_rate``): a contact shorter than the
+sample interval (a Hertz impact lasts about 1 ms) may fall between samples, so
+compare them only between runs saved at the same rate.
 """
 
 from __future__ import annotations
@@ -89,6 +92,24 @@ def impact_rate(case: Case, result: Result):
     return jnp.sum(onset) / (span * c.shape[-1])
 
 
+def impact_speed(case: Case, result: Result):
+    """Mean approach speed (m/s) of the impactors at their walls over the final window's
+    contact onsets: the rate of change of the impactor's distance from its collar station,
+    ``rel_pos . rel_vel / |rel_pos|``, at the last sample before each onset (0 with no
+    onsets in the window, e.g. for impactors riding their walls throughout)."""
+    c = result.outputs["contact"]
+    if c.shape[-1] == 0:
+        return jnp.zeros(())
+    m = window_mask(case, result)
+    onset = _onsets(c) & m[1:, None] & m[:-1, None]
+    pos, vel = result.outputs["impactor_rel"][:-1], result.outputs["impactor_rel_velocity"][:-1]
+    r2 = jnp.sum(pos**2, -1)
+    r = jnp.sqrt(jnp.where(r2 > 0, r2, 1.0))  # double where: finite gradient at the cup's centre
+    approach = jnp.where(r2 > 0, jnp.sum(pos * vel, -1) / r, 0.0)
+    n = jnp.sum(onset)
+    return jnp.sum(jnp.where(onset, approach, 0.0)) / jnp.maximum(n, 1)
+
+
 def impacts(result: Result):
     """Number of contact onsets (0 -> 1 transitions of the sampled contact state), all impactors."""
     c = result.outputs["contact"]
@@ -99,7 +120,7 @@ def impacts(result: Result):
 
 def summary(case: Case, result: Result) -> dict:
     """JSON-ready summary (host values): amplitudes (mm), bit speed (rpm), stick-slip, impacts,
-    impact rate (1/s per impactor), contact fraction, and whether the string is buckled
+    impact rate (1/s per impactor), contact fraction, impact speed (m/s), and whether the string is buckled
     (`Result.buckled`: its lateral motion then diverges, whatever the dampers)."""
     lo, hi, mean = (float(x) / RPM for x in bit_speed_stats(case, result))
     top = float(case.operation.rpm)
@@ -113,6 +134,7 @@ def summary(case: Case, result: Result) -> dict:
         impacts=int(impacts(result)),
         impact_rate=float(impact_rate(case, result)),
         contact_fraction=float(contact_fraction(case, result)),
+        impact_speed=float(impact_speed(case, result)),
         peak_contact_force_n=float(jnp.max(result.outputs["contact_force"], initial=0.0)),
         steps=int(result.steps),
         ok=bool(result.ok),

@@ -34,6 +34,7 @@ from .metrics import (
     bit_speed_stats,
     contact_fraction,
     impact_rate,
+    impact_speed,
     point_rows,
     rms_radius,
     window_mask,
@@ -102,7 +103,7 @@ def objective(name: str, point: str = "D") -> Objective:
 def metric_arrays(case: Case, result: Result) -> dict:
     """Every metric of a run as jax scalars (SI units): whirl peak and RMS at B, C, D,
     bit speed min/max/mean (rad/s), stick-slip severity, peak contact force, impact rate,
-    contact fraction, steps, result code, and whether the string is buckled (`Result.buckled`)."""
+    contact fraction, impact speed, steps, result code, and whether the string is buckled (`Result.buckled`)."""
     out = {}
     for p in point_rows(case, result, REPORTED_POINTS):
         out[f"amplitude_{p}"] = amplitude(case, result, p)
@@ -111,6 +112,7 @@ def metric_arrays(case: Case, result: Result) -> dict:
     out.update(bit_speed_min=lo, bit_speed_max=hi, bit_speed_mean=mean,
                stick_slip=_stick_slip(case, result), contact_force_peak=_contact_peak(case, result),
                impact_rate=impact_rate(case, result), contact_fraction=contact_fraction(case, result),
+               impact_speed=impact_speed(case, result),
                steps=result.steps, result=result.result, buckled=result.buckled)
     return out
 
@@ -128,6 +130,8 @@ METRICS = {
     "contact_force_peak": ("N", _DOCS["contact_force_peak"][1]),
     "impact_rate": ("1/s", "contact onsets per impactor and second over the final window"),
     "contact_fraction": ("1", "share of impactor samples in contact over the final window"),
+    "impact_speed": ("m/s", "mean approach speed of the impactors at their walls at the final window's "
+                            "contact onsets"),
     "steps": ("1", "solver steps (transient) or Newton steps (steady)"),
     "result": ("1", "solver result code, 0 for success"),
     "buckled": ("1", "1 where the string is statically unstable under its axial load"),

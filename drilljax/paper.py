@@ -249,6 +249,15 @@ CLAIMS = [
           "yes", _paired("rob-clearance", "contact_fraction", 0.02, 0.03), "", kind="paired"),
     Claim("ROB, random starts: in contact more of the time at d = 10 mm than at 20 mm (contact fraction d10 - d20)",
           "yes", _paired("rob-clearance", "contact_fraction", 0.01, 0.02), "", kind="paired"),
+    # Why a smaller clearance can suppress less (the paper's discussion of Figs 12-13): the impactor
+    # follows the collar more closely, so it strikes its wall more slowly, and by Eq. (3) a slower
+    # impact keeps more of its energy. The impact speed is the approach speed before each onset.
+    Claim("ROB, random starts: impactors strike their walls more slowly at d = 10 mm than at 20 mm "
+          "(impact speed d20 - d10)", "yes", _paired("rob-clearance", "impact_speed", 0.02, 0.01), "m/s",
+          kind="paired"),
+    Claim("ROB, random starts: impactors strike their walls more slowly at d = 20 mm than at 30 mm "
+          "(impact speed d30 - d20)", "yes", _paired("rob-clearance", "impact_speed", 0.03, 0.02), "m/s",
+          kind="paired"),
     Claim("DA amplitude at D, no dampers", 14.0, _amp("da-none", "D"), "mm"),
     Claim("DA amplitude at D, even masses (mean of random impactor starts)", 7.0,
           _mean("da-even-random", "amplitude_D"), "mm", kind="mean"),

@@ -116,12 +116,13 @@ def simulation_overview(case, result, path) -> None:
 
 def impactor_orbits(runs: list[tuple], point: str, title: str, path) -> None:
     """Per run ``(case, result, label)``: the orbit of the impactor at a named collar point
-    relative to its housing, with the clearance circle, and its collision state (1 in
-    contact, 0 not) over the final window, like the paper's Figs 12-13."""
+    relative to its housing, with the clearance circle, its collision state (1 in contact,
+    0 not) and its y velocity relative to the collar over the final window, like the paper's
+    Figs 12-13."""
     from .assembly import collar_stations
     from .metrics import window_mask
 
-    fig, ax = plt.subplots(2, len(runs), figsize=(4 * len(runs), 7), squeeze=False)
+    fig, ax = plt.subplots(3, len(runs), figsize=(4 * len(runs), 9.5), squeeze=False)
     for j, (case, res, label) in enumerate(runs):
         stations = collar_stations(case).tolist()
         if case.node(point) not in stations:
@@ -140,8 +141,10 @@ def impactor_orbits(runs: list[tuple], point: str, title: str, path) -> None:
         ax[0, j].set_title(label, fontsize=9)
         ax[1, j].step(t[w], np.asarray(res.outputs["contact"])[w, i], where="post", lw=0.5)
         ax[1, j].set_ylim(-0.1, 1.1)
-        ax[1, j].set_xlabel("time (s)")
         ax[1, j].set_ylabel("collision state")
+        ax[2, j].plot(t[w], np.asarray(res.outputs["impactor_rel_velocity"])[w, i, 0], lw=0.4)
+        ax[2, j].set_xlabel("time (s)")
+        ax[2, j].set_ylabel(f"y velocity of impactor - collar at {point} (m/s)")
         for a in ax[:, j]:
             a.grid(alpha=0.3)
     fig.suptitle(title)

@@ -114,11 +114,11 @@ def run_all(runs=RUNS, quick: bool = False, progress: bool = True, ensembles=ENS
 def ensemble_summary(ds) -> dict:
     """JSON-ready summary of an ensemble dataset: the axis values, the members' metrics
     per value (amplitudes and RMS in mm, bit speed min / max / mean in rpm as ``bit_rpm_*``,
-    impact rate in 1/s, contact fraction), their means and standard errors."""
+    impact rate in 1/s, contact fraction, impact speed in m/s), their means and standard errors."""
     axis = next(k for k in ds.coords if k != "ensemble")
     lengths = [v for v in ds.data_vars if v.startswith(("amplitude_", "rms_")) and not v.endswith(("_mean", "_stderr"))]
     # summary name -> (dataset variable, scale): m -> mm, rad/s -> rpm
-    fields = {n: (n, 1e3) for n in lengths} | {n: (n, 1.0) for n in ("impact_rate", "contact_fraction")}
+    fields = {n: (n, 1e3) for n in lengths} | {n: (n, 1.0) for n in ("impact_rate", "contact_fraction", "impact_speed")}
     fields |= {f"bit_rpm_{s}": (f"bit_speed_{s}", 1.0 / RPM) for s in ("min", "max", "mean")}
 
     def listed(suffix):

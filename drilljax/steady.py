@@ -248,6 +248,7 @@ def steady_metrics(case: Case, key=None) -> dict:
                stick_slip=jnp.abs(f.bit_speed - vf.spin) / vf.spin,
                contact_force_peak=jnp.max(normal, initial=0.0),
                impact_rate=jnp.zeros(()),  # a fixed point holds each contact for good
+               impact_speed=jnp.zeros(()),
                contact_fraction=_contact_fraction(vf, f),
                steps=fp.steps,
                result=jnp.where(fp.converged, 0, 1), ok=fp.converged, stable=fp.stable,

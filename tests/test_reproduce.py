@@ -36,15 +36,17 @@ B = [[17.0, 18.0, 17.5, 18.5], [15.0, 16.5, 15.0, np.nan], [17.0, 18.0, 17.0, 16
 C = [[10.0, 11.0, 10.0, 10.5], [9.0, 9.5, 9.5, 9.0], [9.5, 9.0, 9.6, 8.8]]
 RATE = [[5.0, 6.0, 5.5, 6.0], [3.0, 3.5, 3.0, 3.2], [2.0, 2.2, 1.8, 2.1]]
 FRAC = [[0.98, 0.97, 0.99, 0.98], [0.06, 0.07, 0.05, 0.06], [0.07, 0.02, 0.08, 0.03]]  # 20 vs 30: mixed
+SPEED = [[0.002, 0.003, 0.002, 0.002], [0.045, 0.042, 0.044, 0.049], [0.079, 0.092, 0.084, 0.090]]  # m/s
 
 
 def test_paired_claims_are_per_start_differences():
     """Each ensemble claim is judged on the mean and standard error of the per-start
     difference between two clearances, skipping starts that failed (NaN) at either."""
-    rows = rp.compare(_summaries({"amplitude_B": B, "amplitude_C": C, "impact_rate": RATE, "contact_fraction": FRAC}))
+    rows = rp.compare(_summaries({"amplitude_B": B, "amplitude_C": C, "impact_rate": RATE, "contact_fraction": FRAC,
+                                  "impact_speed": SPEED}))
     paired = [r for r in rows if "verdict" in r]
-    assert len(paired) == len(ROB_PAIRED) == 7
-    assert len(rows) == 7  # claims on runs and ensembles that are missing are left out
+    assert len(paired) == len(ROB_PAIRED) == 9
+    assert len(rows) == 9  # claims on runs and ensembles that are missing are left out
     by = {r["claim"]: r for r in paired}
     b30 = by["ROB, random starts: d = 20 mm suppresses more than d = 30 mm at B (amplitude d30 - d20)"]
     d = np.array(B[2][:3]) - np.array(B[1][:3])  # the fourth start failed at d = 20 mm
@@ -64,6 +66,13 @@ def test_paired_claims_are_per_start_differences():
     f20 = by["ROB, random starts: in contact more of the time at d = 20 mm than at 30 mm (contact fraction d20 - d30)"]
     df = np.array(FRAC[1]) - np.array(FRAC[2])
     assert f20["difference"] == pytest.approx(df.mean(), abs=1e-4) and f20["verdict"] == "unresolved"
+    s10 = by["ROB, random starts: impactors strike their walls more slowly at d = 10 mm than at 20 mm "
+             "(impact speed d20 - d10)"]
+    assert s10["difference"] == pytest.approx(np.mean(np.subtract(SPEED[1], SPEED[0])))
+    assert s10["verdict"] == "holds" and s10["agrees"]
+    s20 = by["ROB, random starts: impactors strike their walls more slowly at d = 20 mm than at 30 mm "
+             "(impact speed d30 - d20)"]
+    assert s20["difference"] == pytest.approx(np.mean(np.subtract(SPEED[2], SPEED[1]))) and s20["verdict"] == "holds"
     # a difference of the wrong sign fails
     flipped = rp.compare(_summaries({"amplitude_B": B, "amplitude_C": C, "impact_rate": RATE[::-1]}))
     assert [r["verdict"] for r in flipped if "impact rate" in r["claim"]] == ["fails", "fails"]
@@ -150,6 +159,7 @@ def test_ensemble_summary_from_a_sweep_dataset():
     for stat in ("min", "max", "mean"):
         m[f"bit_speed_{stat}"] = rng.uniform(7.0, 11.0, 6)
     m["impact_rate"] = rng.uniform(0.0, 10.0, 6)
+    m["impact_speed"] = rng.uniform(0.0, 0.5, 6)
     m["steps"] = np.full(6, 1000)
     m["result"] = np.zeros(6, dtype=int)
     ds = _dataset([axis], 3, m, {})
@@ -159,6 +169,7 @@ def test_ensemble_summary_from_a_sweep_dataset():
     np.testing.assert_allclose(s["members"]["amplitude_C"], 1e3 * m["amplitude_C"].reshape(2, 3))
     np.testing.assert_allclose(s["members"]["contact_fraction"], m["contact_fraction"].reshape(2, 3))
     np.testing.assert_allclose(s["members"]["impact_rate"], m["impact_rate"].reshape(2, 3))
+    np.testing.assert_allclose(s["members"]["impact_speed"], m["impact_speed"].reshape(2, 3))
     np.testing.assert_allclose(s["mean"]["rms_C"], 1e3 * m["rms_C"].reshape(2, 3).mean(-1))
     np.testing.assert_allclose(s["members"]["bit_rpm_min"], 30 / np.pi * m["bit_speed_min"].reshape(2, 3))
     np.testing.assert_allclose(s["stderr"]["bit_rpm_min"],

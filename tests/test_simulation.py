@@ -468,3 +468,35 @@ def test_contact_fraction_and_impact_rate_count_the_window_only():
     none = Result(ts=ts, outputs={"contact": jnp.zeros((11, 0))}, final=None, steps=0, result=0,
                  lowest_lateral_eigenvalue=1.0, nodes=())
     assert float(contact_fraction(case, none)) == 0.0 and float(impact_rate(case, none)) == 0.0
+
+
+def test_impact_speed_is_the_approach_speed_before_each_onset_in_the_window():
+    """The impact speed averages, over the final window's contact onsets, the rate at which the
+    impactor's distance from its station grows at the sample before the onset; onsets whose
+    previous sample lies outside the window, and speeds at other samples, do not count."""
+    from drilljax.metrics import impact_speed
+    from drilljax.simulate import Result
+
+    case = drilljax.load_case("rob", ["simulation.window=0.5"])
+    ts = jnp.linspace(0.0, 1.0, 11)  # the window holds samples 5-10
+    contact = np.zeros((11, 2))
+    pos = np.full((11, 2, 2), 0.005)
+    vel = np.full((11, 2, 2), 0.7)  # large everywhere: only the samples before onsets may count
+    contact[2, 0] = 1.0  # an onset before the window
+    contact[5, 1] = 1.0  # an onset at the window's first sample: its previous sample is outside
+    contact[7:9, 0] = 1.0  # onset at sample 7, approached at sample 6 ...
+    pos[6, 0], vel[6, 0] = (0.01, 0.0), (0.3, 0.1)  # ... radially at 0.3 m/s
+    contact[10, 1] = 1.0  # onset at sample 10, approached at sample 9 ...
+    pos[9, 1], vel[9, 1] = (0.0, -0.02), (0.05, -0.2)  # ... at 0.2 m/s
+    res = Result(ts=ts, outputs={"contact": jnp.asarray(contact), "impactor_rel": jnp.asarray(pos),
+                                 "impactor_rel_velocity": jnp.asarray(vel)},
+                 final=None, steps=0, result=0, lowest_lateral_eigenvalue=1.0, nodes=())
+    assert float(impact_speed(case, res)) == pytest.approx(0.25)
+    riding = Result(ts=ts, outputs={"contact": jnp.ones((11, 2)), "impactor_rel": jnp.asarray(pos),
+                                    "impactor_rel_velocity": jnp.asarray(vel)},
+                    final=None, steps=0, result=0, lowest_lateral_eigenvalue=1.0, nodes=())
+    assert float(impact_speed(case, riding)) == 0.0  # no onsets
+    none = Result(ts=ts, outputs={"contact": jnp.zeros((11, 0)), "impactor_rel": jnp.zeros((11, 0, 2)),
+                                  "impactor_rel_velocity": jnp.zeros((11, 0, 2))},
+                  final=None, steps=0, result=0, lowest_lateral_eigenvalue=1.0, nodes=())
+    assert float(impact_speed(case, none)) == 0.0

@@ -111,10 +111,14 @@ def test_dataset_layout(reference, case):
 # move (with the contact state read as delta > 0 instead, one sample of one impactor flipped in
 # one of the four designs and starts: 1/909 = 1.1e-3); one flipped sample changes the fraction
 # by 1.1e-3 and adds or removes at most one onset, 1 / (9 x 0.1 s) = 1.1 /s.
-# Batching moves them as much. So runs are compared at these bounds with about 2x margin;
+# Batching moves them as much. The impact speed moved by up to 1.2e-5 relative between the
+# batched and single runs, with the onsets themselves equal: it is the difference of the
+# impactor's and its station's velocities, each interpolated from steps that part after a few
+# impacts, and smaller than either. So runs are compared at these bounds with 2x (8x for the impact speed) margin;
 # results of one compiled batch function on the same inputs are compared exactly (resume).
 TOL = {"bit_speed_min": (1e-5, 1e-3), "contact_force_peak": (4e-2, 0.0),
-       "contact_fraction": (0.0, 2.5e-3), "impact_rate": (0.0, 1.2)}  # (rtol, atol); others (1e-5, 1e-12)
+       "contact_fraction": (0.0, 2.5e-3), "impact_rate": (0.0, 1.2),
+       "impact_speed": (1e-4, 0.0)}  # (rtol, atol); others (1e-5, 1e-12)
 STEPS_RTOL = 0.12
 
 
