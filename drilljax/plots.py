@@ -144,7 +144,7 @@ def impactor_orbits(runs: list[tuple], point: str, title: str, path) -> None:
         ax[1, j].set_ylabel("collision state")
         ax[2, j].plot(t[w], np.asarray(res.outputs["impactor_rel_velocity"])[w, i, 0], lw=0.4)
         ax[2, j].set_xlabel("time (s)")
-        ax[2, j].set_ylabel(f"y velocity of impactor - collar at {point} (m/s)")
+        ax[2, j].set_ylabel("relative y velocity (m/s)")
         for a in ax[:, j]:
             a.grid(alpha=0.3)
     fig.suptitle(title)
