@@ -129,8 +129,10 @@ def _short(case_name, extra, T=0.3):
 def test_vmap_over_clearance_equals_loop():
     # Tight tolerance and a short window: impacts are chaotic, so round-off differences between the
     # batched and the single program would otherwise grow to the size of the solution.
+    # Within 0.1 s of the rotating start the impactors move at most 4.7 mm from their cups'
+    # centres, so only clearances below that see impacts (21 and 15 contact samples at 1 and 2 mm).
     case = _short("da", ["simulation.rtol=1e-10", "simulation.atol=1e-13"], T=0.1)
-    clearances = jnp.array([0.006, 0.008, 0.010])
+    clearances = jnp.array([0.001, 0.002, 0.003])
     f = jax.jit(lambda c: simulate(drilljax.replace(case, "impactors.clearance", c)).outputs["lateral"])
     batch = jax.vmap(f)(clearances)
     for i, c in enumerate(clearances):
