@@ -502,3 +502,31 @@ def test_impact_speed_is_the_approach_speed_before_each_onset_in_the_window():
                                   "impactor_rel_velocity": jnp.zeros((11, 0, 2))},
                   final=None, steps=0, result=0, lowest_lateral_eigenvalue=1.0, nodes=())
     assert float(impact_speed(case, none)) == 0.0
+
+
+def test_impact_speed_of_an_impactor_thrown_at_its_wall():
+    """End to end: one impactor of a straight, laterally still ROB string without unbalance is
+    thrown from the middle of its cup straight at the wall; the collar stays still, so the
+    simulation's impact speed is the throwing speed, and the impact is the run's only onset.
+    (With the unbalance the collar picks up about 0.03 m/s in the first 50 ms, and the
+    impact speed at 0.2 m/s is 0.192.)"""
+    from drilljax.metrics import impact_rate, impact_speed
+
+    case = build(load_case_dict("rob", ["simulation.start='straight'", "unbalance.eccentricity=0.0",
+                                        "simulation.duration=0.06", "simulation.window=0.06",
+                                        "simulation.save_rate=10000.0"]))
+    vf = build_vector_field(case)
+    y = initial_state(vf, "straight")
+    direction = jnp.array([0.6, 0.8])
+
+    @jax.jit
+    def measure(v):
+        y0 = eqx.tree_at(lambda s: s.imp_vel, y, y.imp_vel.at[0].add(v * direction))
+        res = simulate(case, y0=y0)
+        return impact_speed(case, res), impact_rate(case, res), res.result
+
+    for v in (0.2, 0.4):  # the wall, 10 mm away, is reached after 50 and 25 ms
+        speed, rate, code = measure(v)
+        assert int(code) == 0
+        assert float(rate) * vf.n_imp * 0.06 == pytest.approx(1.0, rel=1e-3)  # one onset in the run
+        assert float(speed) == pytest.approx(v, rel=1e-6), (v, float(speed))  # measured: 6e-9
