@@ -9,6 +9,7 @@ from .assembly import assemble as assemble
 from .assembly import axial_tension as axial_tension
 from .assembly import node_depths as node_depths
 from .attached import attach_impactors as attach_impactors
+from .audit import dissipation_audit as dissipation_audit
 from .case import Case as Case
 from .case import get as get
 from .case import replace as replace

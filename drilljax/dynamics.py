@@ -159,11 +159,8 @@ class VectorField(eqx.Module):
         acc = (m.stiffness_op @ y.q - damping + self.spin * rate[n:]
                + station_loads @ self.station_op + point_loads @ self.point_op)
         acc = acc.at[2 * self.n_lat:].add(self.spin * m.f0_per_spin)
-        # Power dissipated: relative mud damping, contact damping and friction (the
-        # contact forces' work on collar and impactor, elastic part excluded), damper coupling.
-        p_mud = y.qd @ damping
-        p_damper = f.damper_torque * (y.damper_speed - f.bit_speed)
-        dissipation = p_mud + jnp.sum(f.contact["dissipated_power"]) + p_damper
+        p_mud, p_contact, p_damper = self.dissipated_powers(y, f, damping)
+        dissipation = p_mud + p_contact + p_damper
         acc_imp = f.contact["force_on_impactor"] / self.imp_mass[:, None]
         spin_imp = f.contact["torque_on_impactor"] / self.imp_inertia
         dmp = -f.damper_torque / self.damper_inertia if self.damper_enabled else jnp.zeros(())
@@ -171,6 +168,16 @@ class VectorField(eqx.Module):
             q=y.qd, qd=acc, imp_pos=y.imp_vel, imp_vel=acc_imp,
             imp_spin=spin_imp, damper_speed=dmp, dissipated=dissipation,
         )
+
+    def dissipated_powers(self, y: State, f: Forces, damping=None):
+        """``(mud, contact, damper)``, W: the power dissipated by mud damping of the motion
+        relative to the rigid rotation, by contact damping and friction (the contact forces'
+        work on collar and impactor, elastic part excluded) and in the damper coupling.
+        `damping` (``C qd``, the first block of ``rate_ops @ qd``) may be passed to reuse it."""
+        if damping is None:
+            damping = (self.model.rate_ops @ y.qd)[: self.model.stiffness_op.shape[0]]
+        return (y.qd @ damping, jnp.sum(f.contact["dissipated_power"]),
+                f.damper_torque * (y.damper_speed - f.bit_speed))
 
     def contact_state(self, f: Forces):
         """1.0 for each impactor in contact, else 0.0: within `CONTACT_REACH` smoothing widths

@@ -1,0 +1,59 @@
+"""Energy audit of a run: which mechanism dissipates the energy, and how much.
+
+`dissipation_audit` integrates a case as `drilljax.simulate` does and, beside it, the
+energy each mechanism dissipates (`VectorField.dissipated_powers`):
+
+- ``mud``: mud damping of the string's motion relative to its rigid rotation (lateral and
+  torsional);
+- ``contact``: the impactors' contacts, Hunt–Crossley damping and sliding friction;
+- ``damper``: the torsional damper's coupling to the collar.
+
+It returns their mean powers over the run, the mean of their sum as the state's own
+``dissipated`` energy records it (``total``, a check on the split), and the change of
+mechanical energy (`VectorField.energy`). Each right-hand side evaluates the forces twice,
+so an audit costs about twice a simulation of the same span: run it over a short span from
+a settled state (``y0=result.final``).
+"""
+
+from __future__ import annotations
+
+import diffrax
+import jax.numpy as jnp
+from jax.flatten_util import ravel_pytree
+
+from .case import Case
+from .casefile import check_duration
+from .dynamics import State, build_vector_field, initial_state
+from .simulate import SOLVERS
+
+MECHANISMS = ("mud", "contact", "damper")
+
+
+def dissipation_audit(case: Case, duration: float | None = None, *, y0: State | None = None) -> dict:
+    """Mean dissipated power (W) per mechanism (`MECHANISMS`) over `duration` s (default:
+    the case's) from `y0` (default: the case's start), as jax scalars; also ``total`` (W,
+    from the state's ``dissipated`` energy), ``energy_change`` (J), ``final`` (the `State`
+    at the end), ``steps`` and ``result`` (the diffrax result code, 0 for success).
+    A pure function of the case: it works under `jax.jit` and `jax.vmap`."""
+    sim = case.simulation
+    t1 = float(sim.duration if duration is None else check_duration(duration, sim.save_rate, "duration"))
+    vf = build_vector_field(case)
+    y0 = initial_state(vf, sim.start) if y0 is None else y0
+
+    def rhs(t, z):
+        y, _ = z
+        return vf(t, y), jnp.stack(vf.dissipated_powers(y, vf.forces(t, y)))
+
+    z0, unravel = ravel_pytree((y0, jnp.zeros(len(MECHANISMS))))
+    term = diffrax.ODETerm(lambda t, z, args: ravel_pytree(rhs(t, unravel(z)))[0])
+    sol = diffrax.diffeqsolve(term, SOLVERS[sim.solver](), 0.0, t1, dt0=None, y0=z0,
+                              saveat=diffrax.SaveAt(t1=True),
+                              stepsize_controller=diffrax.PIDController(rtol=sim.rtol, atol=sim.atol),
+                              max_steps=sim.max_steps, throw=False)
+    y1, energies = unravel(sol.ys[0])
+    out = {name: energies[i] / t1 for i, name in enumerate(MECHANISMS)}
+    return out | dict(total=(y1.dissipated - y0.dissipated) / t1, energy_change=vf.energy(y1) - vf.energy(y0),
+                      final=y1, steps=sol.stats["num_steps"], result=sol.result._value)
+
+
+__all__ = ["MECHANISMS", "dissipation_audit"]
