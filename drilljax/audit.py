@@ -10,21 +10,19 @@ energy each mechanism dissipates (`VectorField.dissipated_powers`):
 
 It returns their mean powers over the run, the mean of their sum as the state's own
 ``dissipated`` energy records it (``total``, a check on the split), and the change of
-mechanical energy (`VectorField.energy`). Each right-hand side evaluates the forces twice,
-so an audit costs about twice a simulation of the same span: run it over a short span from
-a settled state (``y0=result.final``).
+mechanical energy (`VectorField.energy`). It saves the final state only; run it over a short
+span from a settled state (``y0=result.final``).
 """
 
 from __future__ import annotations
 
 import diffrax
 import jax.numpy as jnp
-from jax.flatten_util import ravel_pytree
 
 from .case import Case
 from .casefile import check_duration
 from .dynamics import State, build_vector_field, initial_state
-from .simulate import SOLVERS
+from .simulate import SOLVERS, flat_term
 
 MECHANISMS = ("mud", "contact", "damper")
 
@@ -42,10 +40,10 @@ def dissipation_audit(case: Case, duration: float | None = None, *, y0: State | 
 
     def rhs(t, z):
         y, _ = z
-        return vf(t, y), jnp.stack(vf.dissipated_powers(y, vf.forces(t, y)))
+        f = vf.forces(t, y)
+        return vf.rates(y, f), jnp.stack(vf.dissipated_powers(y, f))
 
-    z0, unravel = ravel_pytree((y0, jnp.zeros(len(MECHANISMS))))
-    term = diffrax.ODETerm(lambda t, z, args: ravel_pytree(rhs(t, unravel(z)))[0])
+    term, z0, unravel = flat_term(rhs, (y0, jnp.zeros(len(MECHANISMS))))
     sol = diffrax.diffeqsolve(term, SOLVERS[sim.solver](), 0.0, t1, dt0=None, y0=z0,
                               saveat=diffrax.SaveAt(t1=True),
                               stepsize_controller=diffrax.PIDController(rtol=sim.rtol, atol=sim.atol),

@@ -149,8 +149,11 @@ class VectorField(eqx.Module):
         return Forces(pos, vel, twist_rate, st_pos, st_vel, st_speed, rel_pos, c, bit_speed, tob, damper, unb)
 
     def __call__(self, t, y: State, args=None) -> State:
+        return self.rates(y, self.forces(t, y))
+
+    def rates(self, y: State, f: Forces) -> State:
+        """The state derivative at `y`, given its forces `f` (`forces` at the same time)."""
         m, n = self.model, self.model.stiffness_op.shape[0]
-        f = self.forces(t, y)
         fc = f.contact["force_on_collar"]
         station_loads = jnp.concatenate([fc[:, 0], fc[:, 1], f.contact["torque_on_collar"]])
         point_loads = jnp.stack([f.bit_torque + f.damper_torque, jnp.zeros(()), f.unbalance[0], f.unbalance[1]])

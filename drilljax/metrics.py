@@ -70,6 +70,12 @@ def _onsets(c):
     return (c[1:] > 0.5) & (c[:-1] < 0.5)
 
 
+def _window_onsets(case: Case, result: Result):
+    """``(t - 1, ni)``: the contact onsets whose samples on both sides lie in the final window."""
+    m = window_mask(case, result)
+    return _onsets(result.outputs["contact"]) & m[1:, None] & m[:-1, None]
+
+
 def contact_fraction(case: Case, result: Result):
     """Share of the final window's samples in which an impactor touches its wall, averaged
     over the impactors (0 with none): 1 for impactors riding the wall, small for bouncing."""
@@ -87,7 +93,7 @@ def impact_rate(case: Case, result: Result):
     if c.shape[-1] == 0:
         return jnp.zeros(())
     m = window_mask(case, result)
-    onset = _onsets(c) & m[1:, None] & m[:-1, None]
+    onset = _window_onsets(case, result)
     span = jnp.max(jnp.where(m, result.ts, -jnp.inf)) - jnp.min(jnp.where(m, result.ts, jnp.inf))
     return jnp.sum(onset) / (span * c.shape[-1])
 
@@ -100,8 +106,7 @@ def impact_speed(case: Case, result: Result):
     c = result.outputs["contact"]
     if c.shape[-1] == 0:
         return jnp.zeros(())
-    m = window_mask(case, result)
-    onset = _onsets(c) & m[1:, None] & m[:-1, None]
+    onset = _window_onsets(case, result)
     pos, vel = result.outputs["impactor_rel"][:-1], result.outputs["impactor_rel_velocity"][:-1]
     r2 = jnp.sum(pos**2, -1)
     r = jnp.sqrt(jnp.where(r2 > 0, r2, 1.0))  # double where: finite gradient at the cup's centre

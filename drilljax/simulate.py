@@ -74,8 +74,9 @@ def observe(vf: VectorField, t, y: State) -> dict:
     )
 
 
-def flat_term(vf: VectorField, y0: State):
-    """``(term, y0_flat, unravel)``: `vf` as a diffrax term on one flat state vector.
+def flat_term(vf, y0):
+    """``(term, y0_flat, unravel)``: `vf` as a diffrax term on one flat state vector
+    (`vf` is any ``(t, y) -> dy/dt`` on the pytree of `y0`, e.g. a `VectorField`).
 
     The solver then updates one array per stage instead of every leaf of `State`, which
     cuts diffrax's own cost per step by more than half (`benchmarks/bench_simulate.py`,
