@@ -57,8 +57,10 @@ def _dot2(a, b):
 
 
 def impact_forces(rel_pos, rel_vel, collar_speed, impactor_speed, clearance, k, alpha, friction,
-                  r_impactor, r_housing, gap_width, speed_width, normal_width=1e-2):
-    """Hertz + Hunt–Crossley (along the full relative velocity) + tanh friction, per impactor.
+                  r_impactor, r_housing, gap_width, speed_width, normal_width=1e-2,
+                  damping_along="relative_velocity"):
+    """Hertz + Hunt–Crossley (along the full relative velocity, or the normal only) + tanh friction,
+    per impactor.
 
     `rel_pos`, `rel_vel`: (ni, 2) impactor relative to its collar station; speeds (ni,).
     Returns ``(force_on_collar (ni, 2), torque_on_collar (ni,), torque_on_impactor (ni,),
@@ -82,8 +84,9 @@ def impact_forces(rel_pos, rel_vel, collar_speed, impactor_speed, clearance, k, 
     slip = collar_speed * r_housing - impactor_speed * r_impactor - _dot2(rel_vel, t)
     tangential = friction * normal * smooth_sign(slip, speed_width)  # along t on the impactor
 
-    force_on_collar = elastic[:, None] * n + damping[:, None] * rel_vel - tangential[:, None] * t
-    p_diss = damping * _dot2(rel_vel, rel_vel) + tangential * slip  # c |v|^2 + mu N sign_s(slip) slip
+    damped = v_n[:, None] * n if damping_along == "normal" else rel_vel  # the velocity that is damped
+    force_on_collar = elastic[:, None] * n + damping[:, None] * damped - tangential[:, None] * t
+    p_diss = damping * _dot2(damped, damped) + tangential * slip  # c |v|^2 + mu N sign_s(slip) slip
     return force_on_collar, -r_housing * tangential, r_impactor * tangential, delta_s, p_diss
 
 
@@ -130,6 +133,7 @@ class NumpyVectorField:
     n_imp: int
     bit_model: str
     damper_enabled: bool
+    damping_along: str = "relative_velocity"
 
     def __post_init__(self):
         n, ni = 2 * self.n_lat + self.n_tor, self.n_imp
@@ -144,7 +148,8 @@ class NumpyVectorField:
         p["point_op"] = np.array(vf.point_op, dtype=np.float64)
         p["imp_mass"] = np.array(vf.imp_mass, dtype=np.float64)
         p["imp_inertia"] = np.array(vf.imp_inertia, dtype=np.float64)
-        return cls(p, int(vf.n_lat), int(vf.n_tor), int(vf.n_imp), str(vf.bit_model), bool(vf.damper_enabled))
+        return cls(p, int(vf.n_lat), int(vf.n_tor), int(vf.n_imp), str(vf.bit_model), bool(vf.damper_enabled),
+                   str(vf.damping_along))
 
     @property
     def size(self) -> int:
@@ -171,7 +176,8 @@ class NumpyVectorField:
         rel_pos = imp_pos - st_pos
         f_col, t_col, t_imp, _, p_contact = impact_forces(
             rel_pos, imp_vel - st_vel, st_speed, imp_spin, p["clearance"], p["k_contact"], p["alpha"],
-            p["friction"], p["r_impactor"], p["r_housing"], p["gap_width"], p["sliding_width"])
+            p["friction"], p["r_impactor"], p["r_housing"], p["gap_width"], p["sliding_width"],
+            damping_along=self.damping_along)
         f_imp = -f_col
 
         # Bit, damper, unbalance (at the collar's own angle: rigid rotation plus twist).

@@ -47,6 +47,7 @@ class Impactors(eqx.Module):
     youngs_modulus: Scalar  # Pa, impactor material
     poisson_ratio: Scalar  # -, impactor material
     enabled: bool = eqx.field(static=True)
+    damping_along: str = eqx.field(static=True, default="relative_velocity")  # "relative_velocity" | "normal"
 
 
 class TorsionalDamper(eqx.Module):

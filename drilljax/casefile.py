@@ -278,21 +278,21 @@ def build(c: dict) -> Case:
         Section(**{k: f(v) for k, v in s.items() if k != "elements"}, elements=s["elements"], name=name)
         for name, s in c["sections"].items()
     )
-    collar = sections[-1]
     imp = c["impactors"]
     td = c["torsional_damper"]
     op = c["operation"]
     bit = c["bit"]
     ub = c["unbalance"]
     ub_mass = ub["mass"]
-    if ub_mass is None:
-        from .sections import area
-        ub_mass = float(collar.density * area(collar.outer_diameter, collar.inner_diameter) * collar.length)
+    if ub_mass is None:  # the collar's mass, from the dict's plain floats (so `build` also runs under a trace)
+        raw = list(c["sections"].values())[-1]
+        bore = raw["outer_diameter"] ** 2 - raw["inner_diameter"] ** 2
+        ub_mass = raw["density"] * math.pi / 4.0 * bore * raw["length"]
     return Case(
         sections=sections,
         impactors=Impactors(masses=jnp.asarray(imp["masses"], dtype=jnp.float64).reshape(-1),
-                            **{k: f(v) for k, v in imp.items() if k not in ("masses", "enabled")},
-                            enabled=imp["enabled"]),
+                            **{k: f(v) for k, v in imp.items() if k not in ("masses", "enabled", "damping_along")},
+                            enabled=imp["enabled"], damping_along=imp["damping_along"]),
         torsional_damper=TorsionalDamper(**{k: f(v) for k, v in td.items() if k != "enabled"},
                                          enabled=td["enabled"]),
         operation=Operation(rpm=f(op["rpm"]), wob=f(op["wob"]), condition=op["condition"]),

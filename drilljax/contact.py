@@ -28,6 +28,8 @@ from .smoothing import smooth_ramp, smooth_sign
 
 Planar = Float[ArrayLike, "*batch 2"]  # (y, z) components; aliases keep ruff from parsing the shape string
 
+DAMPING_LAWS = ("relative_velocity", "normal")  # `impact_forces(..., damping_along=...)`
+
 _AGM_STEPS = 12  # the AGM error squares each step: 12 converge to rounding for 1 - m down to ~1e-30
 _NEWTON_STEPS = 5  # 3 already reach 4e-15 in ln(B/A) over B/A in [1, 1e4] from the (B/A)^(2/pi) guess
 
@@ -150,17 +152,33 @@ def impact_forces(
     gap_width,
     speed_width,
     normal_width=1e-2,
+    damping_along: str = "relative_velocity",
 ) -> dict[str, Array]:
     r"""Contact forces and torques between an impactor and its collar station (Eqs 9–18).
 
     Elastic Hertz force $k\delta^{3/2}$ along $\mathbf n$ (unit vector from collar
-    centre D to impactor centre I), Hunt–Crossley damping $c\,\dot{\boldsymbol\delta}$
-    with $c = \tfrac32 \alpha k \delta^{3/2}$ along the full relative velocity vector
-    (the paper's $c|\dot\delta|$ at angle $\beta_c$), and sliding friction
+    centre D to impactor centre I), Hunt–Crossley damping with $c = \tfrac32 \alpha k \delta^{3/2}$,
+    and sliding friction
     $\mu N$ along $\mathbf t = (-\sin\beta, \cos\beta)$ against the slip
     $v_{t,Q} - v_{t,P} = -\dot{\boldsymbol\delta}\cdot\mathbf t + \omega_D R_2 - \omega_I R_1$
     of the wall point Q relative to the impactor point P. The eccentric unbalance
     of Eqs 11–12 is not included.
+
+    The damping force acts along one of two directions (`damping_along`):
+
+    - ``"relative_velocity"`` (the paper's law): $c\,\dot{\boldsymbol\delta}$, along the
+      whole relative velocity of the centres (Eq. 10: the paper's $c\dot\delta$ at angle
+      $\beta_c$, Eqs 13–14). Its sideways part also damps a line of centres that turns while
+      the penetration stays put: an impactor carried round its wall at the whirl speed
+      $\omega$ dissipates $c(\omega C_0)^2$ without slipping. It acts at the centres, a
+      distance $d$ apart, with no couple, so it does not conserve the pair's angular
+      momentum (it adds $-d\,c\,\dot{\boldsymbol\delta}\cdot\mathbf t$).
+    - ``"normal"``: $c\,\dot\delta_n \mathbf n$, the Hunt–Crossley law on the rate of
+      penetration only. A rolling impactor then dissipates nothing, and the pair's angular
+      momentum is conserved up to the $O(\delta)$ offset of the contact point.
+
+    Both give the same head-on impacts, and the friction's normal load is the same
+    ``elastic + c (rel_vel . n)`` (the paper's $k\delta^{3/2} + c\dot\delta\cos(\beta - \beta_c)$).
 
     **Arguments:** (all broadcast against each other; ``...`` is e.g. the impactor axis)
 
@@ -179,6 +197,8 @@ def impact_forces(
     - `normal_width`: dimensionless width of the smooth clip of the friction normal force
       ``N = k delta_s^1.5 * ramp(1 + 1.5 alpha (rel_vel . n))`` at zero; the clip only acts when the
       Hunt–Crossley force turns adhesive (separation faster than ``1/(1.5 alpha)``).
+    - `damping_along`: ``"relative_velocity"`` (default, the paper's) or ``"normal"`` (see above);
+      a static Python string.
 
     **Returns:** a dict of
 
@@ -188,13 +208,16 @@ def impact_forces(
     - `normal_force` ``N >= 0``, N (Hertz plus normal damping, the friction's normal load);
     - `penetration` ``delta_s``, m; `in_contact` ``sigmoid(delta / gap_width)``, 0..1;
     - `slip_speed` ``v_tQ - v_tP``, m/s;
-    - `dissipated_power` ``c |rel_vel|^2 + mu N sign_s(slip) slip >= 0``, W: the power the contact
+    - `dissipated_power` ``c |rel_vel|^2`` (``c (rel_vel . n)^2`` along ``"normal"``)
+      ``+ mu N sign_s(slip) slip >= 0``, W: the power the contact
       takes out of the pair (the work of its forces and torques on both bodies, elastic part
       excluded, with the sign reversed).
 
     At ``rel_pos = 0`` the direction ``n`` is undefined and set to 0 (double ``where``:
     finite gradients); the forces there vanish anyway as long as ``clearance >> gap_width``.
     """
+    if damping_along not in DAMPING_LAWS:
+        raise ValueError(f"damping_along: must be one of {', '.join(map(repr, DAMPING_LAWS))}, got {damping_along!r}")
     rel_pos, rel_vel = jnp.asarray(rel_pos, float), jnp.asarray(rel_vel, float)
     # Component by component (y, z) rather than on (..., 2) arrays: the same arithmetic with no
     # reductions over the last axis, so XLA fuses the whole law into a few kernels.
@@ -215,8 +238,12 @@ def impact_forces(
     slip = collar_speed * r_housing - impactor_speed * r_impactor - (vz * ny - vy * nz)
     tangential = friction * normal * smooth_sign(slip, speed_width)  # signed, along t on the impactor
 
-    force_on_collar = jnp.stack([elastic * ny + damping * vy + tangential * nz,
-                                 elastic * nz + damping * vz - tangential * ny], axis=-1)
+    if damping_along == "normal":
+        dy, dz, damped_sq = damping * v_n * ny, damping * v_n * nz, v_n * v_n
+    else:
+        dy, dz, damped_sq = damping * vy, damping * vz, vy * vy + vz * vz
+    force_on_collar = jnp.stack([elastic * ny + dy + tangential * nz,
+                                 elastic * nz + dz - tangential * ny], axis=-1)
     return {
         "force_on_collar": force_on_collar,
         "torque_on_collar": -r_housing * tangential,
@@ -226,5 +253,5 @@ def impact_forces(
         "penetration": delta_s,
         "in_contact": jax.nn.sigmoid(delta / gap_width),
         "slip_speed": slip,
-        "dissipated_power": damping * (vy * vy + vz * vz) + tangential * slip,
+        "dissipated_power": damping * damped_sq + tangential * slip,
     }

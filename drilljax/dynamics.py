@@ -98,6 +98,7 @@ class VectorField(eqx.Module):
     unbalance_row: int = eqx.field(static=True)
     bit_model: str = eqx.field(static=True)
     damper_enabled: bool = eqx.field(static=True)
+    damping_along: str = eqx.field(static=True, default="relative_velocity")  # contact damping direction
 
     @property
     def rows(self) -> np.ndarray:
@@ -133,7 +134,7 @@ class VectorField(eqx.Module):
         c = impact_forces(
             rel_pos, y.imp_vel - st_vel, st_speed, y.imp_spin, self.clearance, self.k_contact,
             self.alpha, self.friction, self.r_impactor, self.r_housing,
-            gap_width=self.gap_width, speed_width=self.sliding_width,
+            gap_width=self.gap_width, speed_width=self.sliding_width, damping_along=self.damping_along,
         )
         bit_speed = self.spin + pt[0, 1]
         tob = bit_torque(self.bit_model, bit_speed, self.bit_static, self.bit_ratio, self.bit_lambda,
@@ -251,6 +252,7 @@ def build_vector_field(case: Case) -> VectorField:
         unbalance_row=unb_row,
         bit_model=case.bit.model,
         damper_enabled=case.torsional_damper.enabled,
+        damping_along=imp.damping_along,
     )
 
 

@@ -60,6 +60,10 @@ SCHEMA: dict = {
         "clearance": Key("float", "m", "Radial clearance between impactor and housing.", 0.010, "positive"),
         "friction": Key("float", "-", "Sliding friction coefficient impactor/housing (paper: 0.4).", 0.4, "nonnegative"),
         "alpha": Key("float", "s/m", "Hunt-Crossley damping constant (steel 0.1-0.6).", 0.3, "nonnegative"),
+        "damping_along": Key("choice", "-", "Direction of the Hunt-Crossley damping force: along the whole "
+                             "relative velocity of the centres (the paper's Eqs 10, 13-14) or along the line of "
+                             "centres only, on the rate of penetration (`drilljax.contact.impact_forces`).",
+                             "relative_velocity", choices=("relative_velocity", "normal")),
         "radius": Key("float", "m", "Radius R1 of the impactor's spherical contact face; the housing cup "
                       "radius is R2 = R1 + clearance; J_I = m R1^2 / 2.", 0.05, "positive"),
         "youngs_modulus": Key("float", "Pa", "Impactor Young's modulus (housing: the collar's).", 2.1e11, "positive"),

@@ -264,8 +264,9 @@ def steady_gradient(case_fn, params, metric: str = "rms_D"):
     the derivative is exact to the Newton tolerance). It is **flagged** when the fixed point
     was not reached or is unstable: a transient need not go there or stay there, so its slope
     need not be the motion's (ROB at 10 mm is the exception found so far: at the default
-    smoothing its riding whirl is unstable through a small contact vibration, and transients
-    settle on its amplitudes all the same).
+    smoothing its riding whirl is unstable through a small contact vibration, which the paper's
+    damping of the impactors' turning line of centres sets off, and transients settle on its
+    amplitudes all the same).
     """
     from .gradients import GradientEstimate
 

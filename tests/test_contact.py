@@ -8,7 +8,15 @@ import pytest
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
-from drilljax.contact import _log_axis_ratio, _log_ratio, contact_stiffness, elliptic_ke, hertz_qk, impact_forces
+from drilljax.contact import (
+    DAMPING_LAWS,
+    _log_axis_ratio,
+    _log_ratio,
+    contact_stiffness,
+    elliptic_ke,
+    hertz_qk,
+    impact_forces,
+)
 
 STEEL = (2.1e11, 0.3)
 R1, R2 = 0.05, 0.06
@@ -218,19 +226,22 @@ def test_no_force_out_of_contact():
             assert np.max(np.abs(f[key])) <= tol, (depth, key)
 
 
-def test_friction_and_damping_dissipate_elastic_conserves():
+@pytest.mark.parametrize("along", DAMPING_LAWS)
+def test_friction_and_damping_dissipate_elastic_conserves(along):
     rel_pos, v_d, v_i, w_d, w_i = _random_contacts(256, seed=2)
     rel_vel = v_i - v_d
-    f = _forces(rel_pos, rel_vel, w_d, w_i)
+    f = _forces(rel_pos, rel_vel, w_d, w_i, **WIDTHS, damping_along=along)
     el = _forces(rel_pos, rel_vel, w_d, w_i, alpha=0.0, mu=0.0)  # the elastic part alone
     power = (np.sum(f["force_on_collar"] * v_d, -1) + f["torque_on_collar"] * w_d
              + np.sum(f["force_on_impactor"] * v_i, -1) + f["torque_on_impactor"] * w_i)
     p_el = np.sum(el["force_on_collar"] * v_d, -1) + np.sum(el["force_on_impactor"] * v_i, -1)
     p_diss = power - p_el
     assert np.all(p_diss <= 1e-12 * np.abs(power).max())
-    # ... and equals -(c |rel_vel|^2 + mu N slip sign(slip)).
+    # ... and equals -(c |v|^2 + mu N slip sign(slip)), v the damped velocity: all of rel_vel or its normal part.
     c = 1.5 * 0.3 * K_HZ * f["penetration"] ** 1.5
-    expected = -(c * np.sum(rel_vel**2, -1)
+    n = rel_pos / np.linalg.norm(rel_pos, axis=-1, keepdims=True)
+    damped_sq = np.sum(rel_vel**2, -1) if along == "relative_velocity" else np.sum(rel_vel * n, -1) ** 2
+    expected = -(c * damped_sq
                  + 0.4 * f["normal_force"] * f["slip_speed"] * np.tanh(f["slip_speed"] / WIDTHS["speed_width"]))
     np.testing.assert_allclose(p_diss, expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
     # The law reports that power itself (the simulator integrates it as the dissipated energy).
@@ -245,6 +256,67 @@ def test_friction_and_damping_dissipate_elastic_conserves():
     points = np.concatenate([rel_pos[:8], [[C0, 0.0], [0.6 * (C0 - 1e-7), -0.8 * (C0 - 1e-7)]]])
     for J in jac(points):
         np.testing.assert_allclose(J, J.T, rtol=1e-10, atol=1e-10 * np.abs(J).max())
+
+
+def test_damping_laws_differ_only_in_the_sideways_damping():
+    """The two damping directions give the same normal load, friction and head-on impact; they
+    differ by the damping of the sideways relative velocity, which the paper's law applies at
+    the centres, a distance d apart, without a couple: the pair's forces and torques then have
+    a net moment -d c (rel_vel . t), where the normal law leaves only delta x friction (the
+    contact point's offset from the line of the centre forces)."""
+    rel_pos, v_d, v_i, w_d, w_i = _random_contacts(128, seed=3)
+    rel_vel = v_i - v_d
+    paper = _forces(rel_pos, rel_vel, w_d, w_i, damping_along="relative_velocity", **WIDTHS)
+    normal = _forces(rel_pos, rel_vel, w_d, w_i, damping_along="normal", **WIDTHS)
+    for key in ("normal_force", "torque_on_collar", "torque_on_impactor", "slip_speed", "penetration"):
+        np.testing.assert_array_equal(paper[key], normal[key])
+    d = np.linalg.norm(rel_pos, axis=-1)
+    n = rel_pos / d[:, None]
+    t = np.stack([-n[:, 1], n[:, 0]], -1)
+    c = 1.5 * 0.3 * K_HZ * paper["penetration"] ** 1.5
+    v_t = np.sum(rel_vel * t, -1)
+    np.testing.assert_allclose(paper["force_on_collar"] - normal["force_on_collar"], (c * v_t)[:, None] * t,
+                               rtol=1e-12, atol=1e-12 * np.abs(paper["force_on_collar"]).max())
+    # Net moment about the origin of the forces at the centres (collar at 0, impactor at rel_pos) and the torques.
+    def moment(f):
+        fi = f["force_on_impactor"]
+        return rel_pos[:, 0] * fi[:, 1] - rel_pos[:, 1] * fi[:, 0] + f["torque_on_collar"] + f["torque_on_impactor"]
+
+    tangential = paper["torque_on_impactor"] / R1  # signed friction force along t on the impactor
+    offset = (d - C0) * tangential
+    scale = float(d.max() * np.abs(paper["force_on_collar"]).max())
+    np.testing.assert_allclose(moment(normal), offset, rtol=1e-9, atol=1e-12 * scale)
+    np.testing.assert_allclose(moment(paper), offset - d * c * v_t, rtol=1e-9, atol=1e-12 * scale)
+    assert np.median(np.abs(d * c * v_t)) > 100 * np.median(np.abs(offset))  # the paper's couple is not small
+    # Head on (rel_vel along n) both laws are the same law: the same impacts and restitution.
+    head_on = np.sum(rel_vel * n, -1)[:, None] * n
+    a = _forces(rel_pos, head_on, w_d, w_i, damping_along="relative_velocity", **WIDTHS)
+    b = _forces(rel_pos, head_on, w_d, w_i, damping_along="normal", **WIDTHS)
+    np.testing.assert_allclose(a["force_on_collar"], b["force_on_collar"], rtol=1e-12,
+                               atol=1e-12 * np.abs(a["force_on_collar"]).max())
+    with pytest.raises(ValueError, match="damping_along"):
+        _forces(rel_pos, rel_vel, w_d, w_i, damping_along="tangent", **WIDTHS)
+
+
+def test_rolling_impactor_dissipates_only_under_the_papers_damping():
+    """An impactor pressed on its wall and carried round it at omega, rolling without slip:
+    the penetration does not change, but the line of centres turns, so the relative velocity
+    of the centres is omega d sideways. The paper's law dissipates c (omega d)^2; the normal
+    law nothing."""
+    omega, depth = 12.5, 2e-5
+    beta = np.linspace(0.0, 2 * np.pi, 7)
+    d = C0 + depth
+    n = np.stack([np.cos(beta), np.sin(beta)], -1)
+    rel_pos, rel_vel = d * n, omega * d * np.stack([-n[:, 1], n[:, 0]], -1)
+    w_d = np.full(7, 10.0)
+    w_i = (w_d * R2 - omega * d) / R1  # no slip: omega_D R2 - omega_I R1 - rel_vel . t = 0
+    paper = _forces(rel_pos, rel_vel, w_d, w_i, damping_along="relative_velocity", **WIDTHS)
+    normal = _forces(rel_pos, rel_vel, w_d, w_i, damping_along="normal", **WIDTHS)
+    np.testing.assert_allclose(paper["slip_speed"], 0.0, atol=1e-15)
+    c = 1.5 * 0.3 * K_HZ * paper["penetration"] ** 1.5
+    np.testing.assert_allclose(paper["dissipated_power"], c * (omega * d) ** 2, rtol=1e-12)
+    assert float(np.min(paper["dissipated_power"])) > 0.1  # W
+    np.testing.assert_allclose(normal["dissipated_power"], 0.0, atol=1e-12)
 
 
 def test_gradients_finite_and_match_fd():

@@ -50,8 +50,9 @@ def random_state(vf, rng, *, bit_speed=None, penetrations=PENETRATIONS):
     return y, unravel
 
 
-@pytest.fixture(scope="module", params=[(), ("bit.model='stribeck'",), ("torsional_damper.enabled=false",)],
-                ids=["coulomb", "stribeck", "no-damper"])
+@pytest.fixture(scope="module", params=[(), ("bit.model='stribeck'",), ("torsional_damper.enabled=false",),
+                                        ("impactors.damping_along='normal'",)],
+                ids=["coulomb", "stribeck", "no-damper", "normal-damping"])
 def fields(request):
     vf = build_vector_field(drilljax.load_case("da", list(request.param)))
     term, _, _ = flat_term(vf, initial_state(vf, "rest"))  # the right-hand side `simulate` integrates

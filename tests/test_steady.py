@@ -130,9 +130,14 @@ def test_fixed_point_without_impactors_is_the_linear_orbit():
 # The paper's ROB amplitudes with impactors (286 kg at 119 rpm: 14 / 8 mm at B / C; 143 kg at
 # 117 rpm: 16 / 9 mm) are those of the wall-riding synchronous whirl. Measured: 14.30 / 7.64 mm
 # and 16.14 / 8.15 mm (+2 / -4.5 %, +1 / -9.4 %), at any friction smoothing. Its stability is
-# another matter: riding impactors roll without slip, so it hangs on the smoothed friction law's
-# slope at zero slip. Measured largest real parts (1/s) at sliding widths 10 / 5 / 1 / 0.2 mm/s:
-# 286 kg +0.034 / -0.052 / -0.063 / -0.063, 143 kg +0.107 / +0.067 / -0.060 / -0.060.
+# another matter: riding impactors roll without slip, and the paper's contact damping (along the
+# whole relative velocity) also damps their turning line of centres, so the stability hangs on
+# how that sideways dashpot meets the smoothed friction law's slope at zero slip. Measured
+# largest real parts (1/s) at sliding widths 10 / 5 / 1 / 0.2 mm/s: 286 kg +0.034 / -0.052 /
+# -0.063 / -0.063, 143 kg +0.107 / +0.067 / -0.060 / -0.060. With the damping on the rate of
+# penetration only (`impactors.damping_along = 'normal'`) it is stable at every one of those
+# widths (286 kg -0.063 / -0.044 / -0.029 / -0.025, 143 kg -0.053 / -0.030 / -0.012 / -0.009) and
+# whirls at 14.55 / 7.72 and 16.27 / 8.19 mm.
 ROB_RIDING = [([EVEN], {"B": 14.0, "C": 8.0}), ([HALF, "operation.rpm=117.0"], {"B": 16.0, "C": 9.0})]
 
 
@@ -151,6 +156,19 @@ def test_rob_riding_whirl_is_the_papers_whirl(metrics_fn):
         assert float(coarse["max_real_eig"]) > 0.0 and not bool(coarse["stable"]), overrides
         assert bool(fine["stable"]) and bool(finer["stable"]), overrides
         assert float(fine["max_real_eig"]) == pytest.approx(float(finer["max_real_eig"]), abs=1e-3), overrides
+
+
+def test_rob_riding_whirl_is_stable_with_normal_contact_damping(metrics_fn):
+    """Without the paper's sideways damping the default smoothing gives a stable riding whirl,
+    within 2 % of the paper-law fixed point's amplitudes (measured: +1.8 / +1.0 % at B / C)."""
+    normal = metrics_fn(dj.load_case("rob", [EVEN, "impactors.damping_along='normal'"]))
+    paper = metrics_fn(dj.load_case("rob", [EVEN]))
+    assert bool(normal["ok"]) and float(normal["contact_fraction"]) == 1.0
+    assert bool(normal["stable"]) and float(normal["max_real_eig"]) < -0.01
+    assert not bool(paper["stable"])
+    for p in "BC":
+        assert float(normal[f"amplitude_{p}"]) == pytest.approx(float(paper[f"amplitude_{p}"]), rel=0.02), p
+        assert float(normal[f"amplitude_{p}"]) != pytest.approx(float(paper[f"amplitude_{p}"]), rel=1e-3), p
 
 
 def test_riding_start_runs_on_the_riding_whirl(metrics_fn, capsys):
