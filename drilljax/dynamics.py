@@ -193,16 +193,25 @@ class VectorField(eqx.Module):
         return (delta > -CONTACT_REACH * self.gap_width).astype(float)
 
     def energy(self, y: State, f: Forces | None = None):
-        """Mechanical energy (J) relative to the rigidly rotating string: modal kinetic and
-        strain energy, impactor and damper kinetic energy, Hertz contact potential.
-        Pass `f` (`forces` at `y`, any time) to reuse it."""
+        """Mechanical energy (J) relative to the rigid rotation at the spin speed: modal kinetic
+        and strain energy of the string, impactor kinetic energy (translation, and spin
+        relative to the spin speed), the damper's kinetic energy relative to the spin speed,
+        Hertz contact potential. Pass `f` (`forces` at `y`, any time) to reuse it.
+
+        Everything at rest reads the same as the rigid rotation's ``0.5 J spin^2`` per body.
+        It changes by minus the dissipated power plus the power of the loads not counted as
+        dissipation (bit torque, unbalance, mud drag of the rigid rotation), and, with friction
+        between impactor and collar while the string turns, by the spin times the friction
+        couple ``tangential (R2 - R1)``: the twist is measured from the rigid rotation but the
+        lateral motion is not, so the part of the contact's moment that turns the impactors'
+        orbit does not appear in this energy."""
         lam = jnp.concatenate([self.model.lam_lat, self.model.lam_lat, self.model.lam_tor])
         f = self.forces(0.0, y) if f is None else f
         delta = f.contact["penetration"]
         return (0.5 * jnp.sum(y.qd**2) + 0.5 * jnp.sum(lam * y.q**2)
                 + 0.5 * jnp.sum(self.imp_mass * jnp.sum(y.imp_vel**2, -1))
-                + 0.5 * jnp.sum(self.imp_inertia * y.imp_spin**2)
-                + 0.5 * self.damper_inertia * y.damper_speed**2 * self.damper_enabled
+                + 0.5 * jnp.sum(self.imp_inertia * (y.imp_spin - self.spin)**2)
+                + 0.5 * self.damper_inertia * (y.damper_speed - self.spin)**2 * self.damper_enabled
                 + 0.4 * self.k_contact * jnp.sum(delta**2.5))
 
 

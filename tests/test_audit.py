@@ -34,8 +34,8 @@ def test_without_mud_the_contacts_dissipate_everything():
     """With the mud damping off (and rob has no torsional damper), an impactor thrown at its
     wall in a still, straight string without unbalance loses energy only in its contacts.
     Without friction nothing else does work, so the mechanical energy falls by what they
-    dissipate; with it, the top drive also works against the friction torque through the
-    prescribed rotation, which `VectorField.energy` leaves out."""
+    dissipate; with it, the energy also changes by the spin times the friction couple, which
+    `VectorField.energy` leaves out (see its docstring)."""
     case = build(load_case_dict("rob", SHORT + NO_MUD + ["unbalance.eccentricity=0.0", "impactors.friction=0.0",
                                                          "simulation.start='straight'"]))
     y = initial_state(build_vector_field(case), "straight")

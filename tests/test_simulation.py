@@ -97,6 +97,23 @@ def test_energy_lost_equals_dissipated_work():
     assert balance < 1e-4
 
 
+def test_energy_balance_with_the_torsional_damper_spinning_up():
+    """The string starts at rest under the turning top drive and the damper spins up through
+    its mud damping and support friction: the energy relative to the rigid rotation falls by
+    exactly what the damper coupling and the mud dissipate. (Counting the damper's energy in
+    absolute speed instead would miss the top drive's work on it, 17 % of the dissipation.)"""
+    case = build(load_case_dict("da", ["impactors.enabled=false", "bit.model='none'", "unbalance.eccentricity=0.0"]))
+    vf = build_vector_field(case)
+    y0 = initial_state(vf, "rest")
+    assert float(jnp.max(jnp.abs(vf.model.f0_per_spin))) == 0.0  # no torsional mud drag does work either
+    E, D, _ = _run(vf, y0, 1e-8)
+    assert D[-1] > 0.3 * E[0]  # the run really dissipates
+    speeds = np.asarray(solve(vf, y0, 0.0, 1.0, jnp.array([1.0]), rtol=1e-8, atol=1e-11,
+                              max_steps=10**6).ys[0]["damper_speed"])
+    assert speeds[-1] > 0.5 * float(vf.spin)  # and the damper did spin up
+    assert np.abs(E + D - E[0]).max() < 1e-6 * D[-1]  # measured: 2.9e-8 of 232 J
+
+
 @pytest.fixture(scope="module")
 def coulomb_runs():
     """DA, Coulomb bit, impactors off, with and without the torsional damper (8 s from rest)."""
