@@ -52,7 +52,10 @@ def read_case_dict(source: str | Path) -> dict:
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
             raise CaseError(f"{source}: no such case file")
-        text = path.read_text()
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise CaseError(f"{source}: not a UTF-8 text file (a case file is TOML text)") from None
     elif str(source) in builtin_cases():
         text = (resources.files("drilljax") / "cases" / f"{source}.toml").read_text()
     else:
@@ -192,7 +195,10 @@ def resolve(raw: dict) -> dict:
                             f"({s['inner_diameter']} >= {s['outer_diameter']})")
         out["sections"][name] = s
     out["points"] = {}
-    for name, pt in raw.get("points", {}).items():
+    points = raw.get("points", {})
+    if not isinstance(points, dict):
+        raise CaseError(f"points: must be a table of named points ([points.NAME]), got {points!r}")
+    for name, pt in points.items():
         if name in AUTO_POINTS:
             raise CaseError(f"points.{name}: {name} is defined by the mesh and cannot be set")
         p = _table(f"points.{name}", SCHEMA["points"], pt, required=True)
@@ -213,14 +219,18 @@ def resolve(raw: dict) -> dict:
 
 def check_duration(duration, save_rate: float, key: str = "simulation.duration") -> float:
     """`duration` (s) as a float, or a `CaseError` naming `key`: it must be finite and
-    positive, and its output grid (``duration * save_rate`` samples) at most
-    `MAX_OUTPUT_SAMPLES`, so that a mistyped duration fails here rather than in allocation."""
+    positive, at least one output interval (``1 / save_rate``) long, so that the run has a
+    final window to take metrics over, and its output grid (``duration * save_rate`` samples) at
+    most `MAX_OUTPUT_SAMPLES`, so that a mistyped duration fails here rather than in allocation."""
     d = float(duration)
     if not math.isfinite(d):
         raise CaseError(f"{key}: must be finite, got {duration}")
     if not d > 0:
         raise CaseError(f"{key}: must be positive, got {duration}")
     n = d * save_rate
+    if n < 1.0:
+        raise CaseError(f"{key}: {d:g} s is shorter than one output interval at simulation.save_rate = "
+                        f"{save_rate:g} Hz ({1.0 / save_rate:g} s); lengthen the run or raise the save rate")
     if n > MAX_OUTPUT_SAMPLES:
         raise CaseError(f"{key}: {d:g} s at simulation.save_rate = {save_rate:g} Hz is {n:.3g} output samples, "
                         f"more than {MAX_OUTPUT_SAMPLES:.0e}; shorten the run or lower the save rate")
@@ -237,6 +247,9 @@ def _check_consistency(c: dict) -> None:
     sim = c["simulation"]
     if sim["window"] > sim["duration"]:
         raise CaseError(f"simulation.window: {sim['window']} s is longer than simulation.duration {sim['duration']} s")
+    if sim["window"] * sim["save_rate"] < 1.0:
+        raise CaseError(f"simulation.window: {sim['window']} s is shorter than one output interval at "
+                        f"simulation.save_rate = {sim['save_rate']} Hz; the metrics need two samples in it")
     sup = c["supports"]
     da = c["operation"]["condition"] == "da"
     if sup["lateral_pins"] is None:

@@ -70,7 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--rpm-range", type=float, nargs=2, default=(0.0, 300.0), metavar=("LO", "HI"),
                    help="range for critical speeds (default 0 300)")
     m.add_argument("--count", type=int, default=20, help="number of modes to report (default 20)")
-    m.add_argument("--method", choices=("reduced", "full"), default="reduced")
+    m.add_argument("--method", choices=("reduced", "full"), default="reduced",
+                   help="eigenproblem on the reduced modal basis (default) or on the full FE model")
     m.add_argument("--attached-impactors", action="store_true",
                    help="fix each impactor to its collar station as a lumped mass, as when they "
                         "ride their walls (drilljax.attach_impactors)")
@@ -80,11 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     cb = sub.add_parser("campbell", help="Campbell diagram over a speed range")
     _case_args(cb)
-    cb.add_argument("--rpm-range", type=float, nargs=2, required=True, metavar=("LO", "HI"))
+    cb.add_argument("--rpm-range", type=float, nargs=2, required=True, metavar=("LO", "HI"),
+                    help="speed range in rpm")
     cb.add_argument("--points", type=int, default=41, help="number of speeds (default 41)")
     cb.add_argument("--count", type=int, default=20, help="modes per speed (default 20)")
-    cb.add_argument("--json", action="store_true")
-    cb.add_argument("--plot", metavar="FILE")
+    cb.add_argument("--json", action="store_true", help="print one JSON object")
+    cb.add_argument("--plot", metavar="FILE", help="write the Campbell diagram (PNG)")
     s = sub.add_parser("simulate", help="nonlinear time simulation (impactors, bit torque, torsional damper)")
     _case_args(s)
     s.add_argument("--duration", type=float, help="simulated time in s (default: simulation.duration)")
@@ -106,7 +108,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--ensemble", type=int, metavar="N",
                     help="run each design from N random starts, the same for every design (default: the case's start)")
     sw.add_argument("--seed", type=int, default=0, help="seed of the ensemble's random starts (default 0)")
-    sw.add_argument("--method", choices=("transient", "steady"), default="transient")
+    sw.add_argument("--method", choices=("transient", "steady"), default="transient",
+                    help="time simulation of each design (default) or its synchronous fixed point and stability")
     sw.add_argument("--duration", type=float, help="simulated time in s (default: simulation.duration)")
     sw.add_argument("--chunk", type=int, metavar="C", help="most runs per batch (default: bounded by memory)")
     sw.add_argument("--out", metavar="FILE", required=True,
@@ -343,6 +346,9 @@ def main(argv=None) -> int:
         return 2
     except SimulationError as e:
         print(f"drilljax: simulation failed: {e}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # the reader of stdout stopped early (e.g. `| head`): no traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so that the exit flush is quiet
         return 1
     return 0
 

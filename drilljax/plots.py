@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -15,17 +13,13 @@ import numpy as np  # noqa: E402
 
 def save(fig, path: str | Path) -> None:
     """Save a figure via a temporary file in the same folder, so no half-written file remains."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=path.suffix or ".png", dir=path.parent)
-    os.close(fd)
+    from .results import write_atomic
+
     try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        os.replace(tmp, path)
+        kind = Path(path).suffix[1:] or "png"
+        write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=120, bbox_inches="tight", format=kind))
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 def mode_shapes(entries: list[dict], points: dict[str, float], title: str, path) -> None:

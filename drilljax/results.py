@@ -54,14 +54,23 @@ def to_dataset(case: Case, result: Result, case_toml: str, summary: dict) -> xr.
     return ds
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_atomic(path: str | Path, write) -> None:
-    """Call ``write(tmp_path)`` then move the file into place (no half-written output)."""
+    """Call ``write(tmp_path)`` then move the file into place (no half-written output). The file
+    gets the permissions a plain ``open(path, "w")`` would give it (``0o666`` less the umask),
+    not the owner-only ones of the temporary file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(suffix=path.suffix, dir=path.parent, prefix=".tmp-")
     os.close(fd)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

@@ -36,6 +36,8 @@ BAD_OVERRIDES = [
     ("simulation.duration=inf", "simulation.duration"),
     ("simulation.rtol=5", "simulation.rtol"),
     ("simulation.rtol=0", "simulation.rtol"),
+    ("simulation.window=0.0001", "simulation.window"),  # a window holding a single sample has no metrics
+    ("impactors.damping_along='tangent'", "impactors.damping_along"),
 ]
 
 
@@ -88,6 +90,29 @@ def test_malformed_toml(capsys, tmp_path):
         drilljax.load_case(bad)
     missing = tmp_path / "missing.toml"
     assert_one_line_error(*run(capsys, "modes", str(missing)), "missing.toml")
+
+
+def test_case_file_that_is_not_text_or_has_bad_points(capsys, tmp_path):
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"\xff\xfe\x00name = 1\n")
+    assert_one_line_error(*run(capsys, "case", "show", str(binary)), "binary.toml: not a UTF-8 text file")
+    raw = tomllib.loads(drilljax.casefile.to_toml(drilljax.load_case_dict("rob")))
+    for points in (5, ["a"]):
+        raw["points"] = points
+        path = tmp_path / "points.toml"
+        path.write_text(tomli_w.dumps(raw))
+        assert_one_line_error(*run(capsys, "case", "show", str(path)), "points: must be a table")
+
+
+def test_a_run_shorter_than_one_output_interval_is_refused(capsys, tmp_path):
+    """Its final window would hold one sample: no metrics, so one line, exit 2, nothing written."""
+    out = tmp_path / "run"
+    for argv in (("simulate", "da", "--duration", "0.0001", "--json", "--out", str(out)),
+                 ("simulate", "da", "--duration", "0.2", "--set", "simulation.save_rate=1.0", "--json"),
+                 ("sweep", "da", "--grid", "impactors.clearance=0.01,0.02", "--duration", "0.0001",
+                  "--out", str(tmp_path / "s.nc"))):
+        assert_one_line_error(*run(capsys, *argv), "--duration")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_invalid_case_file(capsys, tmp_path):
@@ -266,3 +291,36 @@ def test_console_script():
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and bad.stdout == ""
     assert bad.stderr.splitlines() == ["drilljax: error: sections.drill_pipe.length: must be finite, got nan"]
+
+
+def test_closed_stdout_ends_quietly():
+    """A reader that stops early (``drilljax case show da | head -1``) leaves no traceback."""
+    exe = shutil.which("drilljax")
+    cmd = [exe] if exe else [sys.executable, "-m", "drilljax.cli"]
+    proc = subprocess.Popen([*cmd, "case", "show", "da"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # before anything is written: the first write fails with EPIPE
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=300) == 1
+    assert "Traceback" not in err and "BrokenPipeError" not in err, err
+
+
+def test_outputs_get_the_usual_permissions(tmp_path):
+    """Atomic writes (results, summaries, figures) end up readable by others as a plain
+    ``open(path, "w")`` would leave them under the umask, not owner-only like their temporary file."""
+    import os
+
+    import matplotlib.pyplot as plt
+
+    from drilljax.plots import save
+    from drilljax.results import write_atomic
+
+    old = os.umask(0o022)
+    try:
+        write_atomic(tmp_path / "summary.json", lambda p: open(p, "w").write("{}"))
+        save(plt.figure(), tmp_path / "figure.png")
+        os.umask(0o077)
+        write_atomic(tmp_path / "private.json", lambda p: open(p, "w").write("{}"))
+    finally:
+        os.umask(old)
+    modes = {p.name: p.stat().st_mode & 0o777 for p in tmp_path.iterdir()}
+    assert modes == {"summary.json": 0o644, "figure.png": 0o644, "private.json": 0o600}

@@ -72,3 +72,14 @@ def test_grad_of_complex_eigenvalue_wrt_cross_coupling():
     fd = (float(growth(7000.0 + h)) - float(growth(7000.0 - h))) / (2 * h)
     assert g > 0  # more cross coupling, faster growth
     assert g == pytest.approx(fd, rel=1e-5)
+
+
+def test_a_case_can_be_loaded_inside_a_traced_function():
+    """A design function that loads its case (as the README's `design_gradient` example does)
+    runs under `jit` and `grad`: building the case needs no concrete value of a traced one
+    (the default unbalance mass, the collar's mass, comes from the case file's numbers)."""
+    f = lambda od: drilljax.critical_speeds_rad(drilljax.replace(drilljax.load_case("da"), OD, od))["forward"][0]  # noqa: E731
+    g = jax.jit(jax.value_and_grad(f))(0.15)
+    assert float(g[0]) == pytest.approx(float(f(0.15)), rel=1e-9)  # compiled against eager: 3e-11
+    assert np.isfinite(float(g[1])) and float(g[1]) != 0.0
+    assert float(jax.jit(lambda: drilljax.load_case("da").unbalance.mass)()) == pytest.approx(1590.431, rel=1e-6)
