@@ -299,8 +299,8 @@ def build(c: dict) -> Case:
     ub_mass = ub["mass"]
     if ub_mass is None:  # the collar's mass, from the dict's plain floats (so `build` also runs under a trace)
         raw = list(c["sections"].values())[-1]
-        bore = raw["outer_diameter"] ** 2 - raw["inner_diameter"] ** 2
-        ub_mass = raw["density"] * math.pi / 4.0 * bore * raw["length"]
+        area = math.pi / 4.0 * (raw["outer_diameter"] ** 2 - raw["inner_diameter"] ** 2)  # as `sections.area`
+        ub_mass = raw["density"] * area * raw["length"]  # the order of density * sections.area * length
     return Case(
         sections=sections,
         impactors=Impactors(masses=jnp.asarray(imp["masses"], dtype=jnp.float64).reshape(-1),
