@@ -341,6 +341,7 @@ def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
         COMMANDS[args.command](args)
+        sys.stdout.flush()  # a closed pipe shows here, not in the flush at exit
     except (CaseError, UsageError) as e:
         print(f"drilljax: error: {e}", file=sys.stderr)
         return 2

@@ -297,7 +297,10 @@ def test_closed_stdout_ends_quietly():
     """A reader that stops early (``drilljax case show da | head -1``) leaves no traceback."""
     exe = shutil.which("drilljax")
     cmd = [exe] if exe else [sys.executable, "-m", "drilljax.cli"]
-    proc = subprocess.Popen([*cmd, "case", "show", "da"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}  # buffered, as a terminal user runs it
+    proc = subprocess.Popen([*cmd, "case", "show", "da"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     proc.stdout.close()  # before anything is written: the first write fails with EPIPE
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=300) == 1
