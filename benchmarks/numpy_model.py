@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drilljax.schema import DAMPING_LAWS
+
 # --- smoothing (drilljax.smoothing) -------------------------------------------------------------
 
 
@@ -67,8 +69,8 @@ def impact_forces(rel_pos, rel_vel, collar_speed, impactor_speed, clearance, k, 
     penetration delta_s (ni,), dissipated power (ni,))``; the force on each impactor is
     ``-force_on_collar``.
     """
-    if damping_along not in ("relative_velocity", "normal"):
-        raise ValueError(f"damping_along: must be 'relative_velocity' or 'normal', got {damping_along!r}")
+    if damping_along not in DAMPING_LAWS:
+        raise ValueError(f"damping_along: must be one of {', '.join(map(repr, DAMPING_LAWS))}, got {damping_along!r}")
     d2 = _dot2(rel_pos, rel_pos)
     centred = d2 == 0.0
     d_safe = np.sqrt(np.where(centred, 1.0, d2))

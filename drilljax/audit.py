@@ -22,7 +22,7 @@ import jax.numpy as jnp
 from .case import Case
 from .casefile import check_duration
 from .dynamics import State, build_vector_field, initial_state
-from .simulate import SOLVERS, flat_term
+from .simulate import flat_term, integrate
 
 MECHANISMS = ("mud", "contact", "damper")
 
@@ -44,10 +44,8 @@ def dissipation_audit(case: Case, duration: float | None = None, *, y0: State | 
         return vf.rates(y, f), jnp.stack(vf.dissipated_powers(y, f))
 
     term, z0, unravel = flat_term(rhs, (y0, jnp.zeros(len(MECHANISMS))))
-    sol = diffrax.diffeqsolve(term, SOLVERS[sim.solver](), 0.0, t1, dt0=None, y0=z0,
-                              saveat=diffrax.SaveAt(t1=True),
-                              stepsize_controller=diffrax.PIDController(rtol=sim.rtol, atol=sim.atol),
-                              max_steps=sim.max_steps, throw=False)
+    sol = integrate(term, z0, 0.0, t1, diffrax.SaveAt(t1=True), rtol=sim.rtol, atol=sim.atol,
+                    max_steps=sim.max_steps, solver=sim.solver)
     y1, energies = unravel(sol.ys[0])
     out = {name: energies[i] / t1 for i, name in enumerate(MECHANISMS)}
     return out | dict(total=(y1.dissipated - y0.dissipated) / t1, energy_change=vf.energy(y1) - vf.energy(y0),

@@ -31,6 +31,7 @@ from .case import (
     Unbalance,
 )
 from .schema import ARRAY_TABLES, NAMED_TABLES, SCHEMA, SECTION, Key
+from .sections import area
 
 AUTO_POINTS = ("O", "A", "B", "D")
 MAX_OUTPUT_SAMPLES = 10_000_000  # duration x save_rate; each sample holds ~150 floats per run
@@ -299,8 +300,7 @@ def build(c: dict) -> Case:
     ub_mass = ub["mass"]
     if ub_mass is None:  # the collar's mass, from the dict's plain floats (so `build` also runs under a trace)
         raw = list(c["sections"].values())[-1]
-        area = math.pi / 4.0 * (raw["outer_diameter"] ** 2 - raw["inner_diameter"] ** 2)  # as `sections.area`
-        ub_mass = raw["density"] * area * raw["length"]  # the order of density * sections.area * length
+        ub_mass = raw["density"] * area(raw["outer_diameter"], raw["inner_diameter"]) * raw["length"]
     return Case(
         sections=sections,
         impactors=Impactors(masses=jnp.asarray(imp["masses"], dtype=jnp.float64).reshape(-1),

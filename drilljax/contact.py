@@ -24,11 +24,10 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from .schema import DAMPING_LAWS
 from .smoothing import smooth_ramp, smooth_sign
 
 Planar = Float[ArrayLike, "*batch 2"]  # (y, z) components; aliases keep ruff from parsing the shape string
-
-DAMPING_LAWS = ("relative_velocity", "normal")  # `impact_forces(..., damping_along=...)`
 
 _AGM_STEPS = 12  # the AGM error squares each step: 12 converge to rounding for 1 - m down to ~1e-30
 _NEWTON_STEPS = 5  # 3 already reach 4e-15 in ln(B/A) over B/A in [1, 1e4] from the (B/A)^(2/pi) guess

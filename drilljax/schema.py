@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 STARTS = ("rest", "rotating", "straight", "riding")  # `simulation.start`: `drilljax.dynamics.initial_state`
+DAMPING_LAWS = ("relative_velocity", "normal")  # `impactors.damping_along`: `drilljax.contact.impact_forces`
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ SCHEMA: dict = {
         "damping_along": Key("choice", "-", "Direction of the Hunt-Crossley damping force: along the whole "
                              "relative velocity of the centres (the paper's Eqs 10, 13-14) or along the line of "
                              "centres only, on the rate of penetration (`drilljax.contact.impact_forces`).",
-                             "relative_velocity", choices=("relative_velocity", "normal")),
+                             "relative_velocity", choices=DAMPING_LAWS),
         "radius": Key("float", "m", "Radius R1 of the impactor's spherical contact face; the housing cup "
                       "radius is R2 = R1 + clearance; J_I = m R1^2 / 2.", 0.05, "positive"),
         "youngs_modulus": Key("float", "Pa", "Impactor Young's modulus (housing: the collar's).", 2.1e11, "positive"),

@@ -87,22 +87,28 @@ def flat_term(vf, y0):
     return diffrax.ODETerm(lambda t, y, args: ravel_pytree(vf(t, unravel(y)))[0]), y_flat, unravel
 
 
-def solve(vf: VectorField, y0: State, t0: float, t1: float, ts, *, rtol: float, atol: float,
-          max_steps: int, solver: str = "tsit5", progress: bool = False, adjoint=None):
-    """Integrate `vf` from `y0`; returns the raw diffrax solution (outputs at `ts`)."""
+def integrate(term, y0_flat, t0: float, t1: float, saveat, *, rtol: float, atol: float, max_steps: int,
+              solver: str = "tsit5", progress: bool = False, adjoint=None):
+    """drilljax's diffrax solve of a flat term (`flat_term`): the named `solver` with a PID step
+    controller, no exception on failure (the result code says it). Returns the diffrax solution."""
     kwargs = {}
     if progress:
         kwargs["progress_meter"] = diffrax.TqdmProgressMeter(refresh_steps=200)
     if adjoint is not None:
         kwargs["adjoint"] = adjoint
+    return diffrax.diffeqsolve(term, SOLVERS[solver](), t0, t1, dt0=None, y0=y0_flat, saveat=saveat,
+                               stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
+                               max_steps=max_steps, throw=False, **kwargs)
+
+
+def solve(vf: VectorField, y0: State, t0: float, t1: float, ts, *, rtol: float, atol: float,
+          max_steps: int, solver: str = "tsit5", progress: bool = False, adjoint=None):
+    """Integrate `vf` from `y0`; returns the raw diffrax solution (outputs at `ts`)."""
     term, y_flat, unravel = flat_term(vf, y0)
-    return diffrax.diffeqsolve(
-        term, SOLVERS[solver](), t0, t1, dt0=None, y0=y_flat,
-        saveat=diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts, fn=lambda t, y, args: observe(vf, t, unravel(y))),
-                                    diffrax.SubSaveAt(t1=True, fn=lambda t, y, args: unravel(y))]),
-        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
-        max_steps=max_steps, throw=False, **kwargs,
-    )
+    saveat = diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts, fn=lambda t, y, args: observe(vf, t, unravel(y))),
+                                  diffrax.SubSaveAt(t1=True, fn=lambda t, y, args: unravel(y))])
+    return integrate(term, y_flat, t0, t1, saveat, rtol=rtol, atol=atol, max_steps=max_steps, solver=solver,
+                     progress=progress, adjoint=adjoint)
 
 
 def time_grid(case: Case, duration: float | None = None, window_only: bool = False) -> np.ndarray:
