@@ -2,6 +2,7 @@
 installed console script) and case-file validation through `drilljax.load_case`."""
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -281,9 +282,14 @@ def test_plots_are_png(capsys, tmp_path):
     assert [c["rpm"] for c in res["critical_speeds"] if c["whirl"] == "forward"] == [pytest.approx(118.86, abs=0.01)]
 
 
-def test_console_script():
+def _console_command() -> list[str]:
+    """The installed `drilljax` script, or the module where it is not on the PATH."""
     exe = shutil.which("drilljax")
-    cmd = [exe] if exe else [sys.executable, "-m", "drilljax.cli"]
+    return [exe] if exe else [sys.executable, "-m", "drilljax.cli"]
+
+
+def test_console_script():
+    cmd = _console_command()
     ok = subprocess.run([*cmd, "case", "list"], capture_output=True, text=True, timeout=300)
     assert ok.returncode == 0, ok.stderr
     assert {"rob", "da", "da-long"} <= {line.split()[0] for line in ok.stdout.splitlines()}
@@ -295,10 +301,7 @@ def test_console_script():
 
 def test_closed_stdout_ends_quietly():
     """A reader that stops early (``drilljax case show da | head -1``) leaves no traceback."""
-    exe = shutil.which("drilljax")
-    cmd = [exe] if exe else [sys.executable, "-m", "drilljax.cli"]
-    import os
-
+    cmd = _console_command()
     env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}  # buffered, as a terminal user runs it
     proc = subprocess.Popen([*cmd, "case", "show", "da"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     proc.stdout.close()  # before anything is written: the first write fails with EPIPE
@@ -310,8 +313,6 @@ def test_closed_stdout_ends_quietly():
 def test_outputs_get_the_usual_permissions(tmp_path):
     """Atomic writes (results, summaries, figures) end up readable by others as a plain
     ``open(path, "w")`` would leave them under the umask, not owner-only like their temporary file."""
-    import os
-
     import matplotlib.pyplot as plt
 
     from drilljax.plots import save
