@@ -1,7 +1,9 @@
 """Summary metrics of a simulation, as jax functions of its outputs.
 
 Whirl amplitude is the largest radial displacement of a point over the final
-window; stick-slip is flagged when the bit speed in that window falls below
+window, its whirl speed the largest lateral speed there, and the impactor speed
+the largest speed of the impactor at a collar point relative to its station;
+stick-slip is flagged when the bit speed in that window falls below
 ``stick_threshold`` times the top-drive speed or rises above
 ``overspeed_threshold`` times it; impacts are contact onsets over the whole run;
 the impact rate counts contact onsets per impactor and second over the final
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
+from .assembly import collar_stations
 from .case import Case
 from .modal import RPM
 from .simulate import Result
@@ -37,17 +40,49 @@ def window_mask(case: Case, result: Result):
     return result.ts >= result.ts[-1] - case.simulation.window
 
 
+def _norm(v):
+    """``|v|`` over the last axis, with a finite gradient at 0 (double where: e.g. a pinned point)."""
+    v2 = jnp.sum(v**2, -1)
+    return jnp.where(v2 > 0, jnp.sqrt(jnp.where(v2 > 0, v2, 1.0)), 0.0)
+
+
+def _window_peak(case: Case, result: Result, x):
+    """Largest value of the series `x` (time first, >= 0) over the final window."""
+    return jnp.max(jnp.where(window_mask(case, result), x, 0.0))
+
+
 def radius(result: Result, row: int):
     """Radial displacement (m) of one node over time."""
-    r2 = jnp.sum(result.outputs["lateral"][:, row] ** 2, -1)
-    safe = jnp.where(r2 > 0, r2, 1.0)  # double where: finite gradient at a pinned point
-    return jnp.where(r2 > 0, jnp.sqrt(safe), 0.0)
+    return _norm(result.outputs["lateral"][:, row])
 
 
 def amplitude(case: Case, result: Result, point: str):
     """Peak radial displacement (m) of a named point over the final window."""
-    r = radius(result, point_rows(case, result, (point,))[point])
-    return jnp.max(jnp.where(window_mask(case, result), r, 0.0))
+    return _window_peak(case, result, radius(result, point_rows(case, result, (point,))[point]))
+
+
+def whirl_speed(case: Case, result: Result, point: str):
+    """Peak lateral speed (m/s) of a named point over the final window: ``r w`` on a circular
+    whirl of radius ``r`` at ``w`` rad/s (the paper's velocity plots, Figs 7-10)."""
+    row = point_rows(case, result, (point,))[point]
+    return _window_peak(case, result, _norm(result.outputs["lateral_velocity"][:, row]))
+
+
+def impactor_stations(case: Case, points=REPORTED_POINTS) -> dict[str, int]:
+    """Impactor index of each named point (those the case has) that is the collar station of a
+    simulated impactor (none with ``impactors.enabled = false``)."""
+    if not case.impactors.enabled or case.impactors.masses.shape[0] == 0:
+        return {}
+    stations = collar_stations(case).tolist()
+    named = dict(case.points)
+    return {p: stations.index(named[p]) for p in points if p in named and named[p] in stations}
+
+
+def impactor_speed(case: Case, result: Result, point: str):
+    """Peak speed (m/s) of the impactor at a named collar point relative to its station over the
+    final window (the paper's Fig. 10: the velocity of the impactor with respect to the collar)."""
+    i = impactor_stations(case, (point,))[point]
+    return _window_peak(case, result, _norm(result.outputs["impactor_rel_velocity"][:, i]))
 
 
 def rms_radius(case: Case, result: Result, point: str):
@@ -124,7 +159,8 @@ def impacts(result: Result):
 
 
 def summary(case: Case, result: Result) -> dict:
-    """JSON-ready summary (host values): amplitudes (mm), bit speed (rpm), stick-slip, impacts,
+    """JSON-ready summary (host values): amplitudes (mm), whirl speeds (mm/s), the speeds of the
+    impactors at the named collar points relative to the collar (mm/s), bit speed (rpm), stick-slip, impacts,
     impact rate (1/s per impactor), contact fraction, impact speed (m/s), and whether the string is buckled
     (`Result.buckled`: its lateral motion then diverges, whatever the dampers)."""
     lo, hi, mean = (float(x) / RPM for x in bit_speed_stats(case, result))
@@ -134,6 +170,8 @@ def summary(case: Case, result: Result) -> dict:
     return dict(
         amplitude_mm={p: 1e3 * float(amplitude(case, result, p)) for p in rows},
         rms_mm={p: 1e3 * float(rms_radius(case, result, p)) for p in rows},
+        whirl_speed_mm_s={p: 1e3 * float(whirl_speed(case, result, p)) for p in rows},
+        impactor_speed_mm_s={p: 1e3 * float(impactor_speed(case, result, p)) for p in impactor_stations(case)},
         bit_rpm=dict(min=lo, max=hi, mean=mean),
         stick_slip=bool(lo < sim.stick_threshold * top or hi > sim.overspeed_threshold * top),
         impacts=int(impacts(result)),

@@ -5,7 +5,8 @@ every value of one design axis from the same set of random impactor starts
 (`drilljax.ensemble`); each `Claim` is a number or a trend the paper states, with
 a function that measures the same quantity from drilljax's results (`summaries`:
 run key -> `metrics.summary` dict; ensemble key -> `ensemble_summary` dict; steady run
-key -> `steady_summary` dict). A `SteadyRun` is a wall-riding fixed point (`drilljax.steady`).
+key -> `steady_summary` dict; modal run key -> `modal_summary` dict). A `SteadyRun` is a
+wall-riding fixed point (`drilljax.steady`), a `ModalRun` the linear model of a case (`drilljax modes`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ OFF = ("impactors.enabled=false", "torsional_damper.enabled=false")
 STRIBECK = ("bit.model='stribeck'", "bit.static_torque=200.0")
 ST_D20 = (MODE, *STRIBECK, "impactors.clearance=0.02")  # the Stribeck runs with dampers (Figs 17, 19)
 ST_MU035 = (*ST_D20, "torsional_damper.friction=0.35")
+KXY = ("cross_coupling.kxy=7000.0", "operation.rpm=93.0")  # Figs 22-23
+KXY_D20 = (MODE, "impactors.clearance=0.02", *KXY)  # with dampers: mode-oriented, d = 20 mm
 
 
 @dataclass(frozen=True)
@@ -88,6 +91,28 @@ STEADY_RUNS = [
 ]
 
 
+@dataclass(frozen=True)
+class ModalRun:
+    """The linear model of a case (`drilljax.modal_analysis`, what `drilljax modes` prints): its
+    critical speeds in 0-300 rpm, with the lateral shapes, and its least stable mode at `rpm`
+    (default: the case's). In the linear model the impactors act through their weight only."""
+
+    key: str
+    case: str
+    overrides: tuple[str, ...]
+    label: str
+    rpm: float | None = None
+
+
+MODAL_RUNS = [
+    ModalRun("rob-modes", "rob", (EVEN,), "ROB, 286 kg of impactors"),
+    ModalRun("rob-143-modes", "rob", (HALF,), "ROB, 143 kg of impactors"),
+    ModalRun("da-modes", "da", (), "DA"),
+    ModalRun("da-long-modes", "da-long", (), "1.2 km string"),
+    ModalRun("kxy-modes", "da", (KXY[0],), "DA, Kxy 7 kN/m, at 93 rpm", rpm=93.0),
+]
+
+
 RUNS = [
     Run("rob-none", "rob", ("impactors.enabled=false",), "ROB 119 rpm, no impactors"),
     # With impactors the ROB whirl settles slowly, at the hanging string's overdamped pendulum
@@ -117,9 +142,12 @@ RUNS = [
     Run("long-c", "da-long", ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, dampers", 20.0),
     Run("long-s-none", "da-long", OFF + (STRIBECK[0], "operation.wob=3000.0"), "1.2 km Stribeck 3 kN, no dampers", 20.0),
     Run("long-s", "da-long", (STRIBECK[0], "operation.wob=3000.0"), "1.2 km Stribeck 3 kN, dampers", 20.0),
-    Run("kxy-none", "da", OFF + ("cross_coupling.kxy=7000.0", "operation.rpm=93.0"), "Kxy 7 kN/m 93 rpm, no dampers"),
-    Run("kxy", "da", (MODE, "impactors.clearance=0.02", "cross_coupling.kxy=7000.0", "operation.rpm=93.0"),
-        "Kxy 7 kN/m 93 rpm, dampers, mode-oriented, d = 20 mm, random start", ensemble="st-mu035-random"),
+    Run("kxy-none", "da", OFF + KXY, "Kxy 7 kN/m 93 rpm, no dampers"),
+    Run("kxy", "da", KXY_D20, "Kxy 7 kN/m 93 rpm, dampers, mode-oriented, d = 20 mm, random start",
+        ensemble="st-mu035-random"),
+    Run("kxy-st-none", "da", OFF + STRIBECK + KXY, "Kxy 7 kN/m 93 rpm Stribeck, no dampers"),
+    Run("kxy-st", "da", (*KXY_D20, *STRIBECK),
+        "Kxy 7 kN/m 93 rpm Stribeck, dampers, mode-oriented, d = 20 mm, random start", ensemble="st-mu035-random"),
 ]
 
 
@@ -127,9 +155,10 @@ RUNS = [
 # impactors that are already moving: an impactor at rest in the middle of its cup is never
 # reached by such an orbit, yet the paper's impactors suppress it. So the clearance comparison
 # (Figs 11-13, orbits below 20 mm), the DA runs with impactors (Figs 15-19: 7 and 4 mm at
-# d = 10 mm) and the Kxy run (Fig. 22: 12 mm at d = 20 mm) start from random impactor states;
-# the ensembles below measure how much the result depends on which. The Kxy run (93 rpm)
-# borrows a key only: its spin scales its impactors' start speeds, and no ensemble runs its case.
+# d = 10 mm) and the Kxy runs with dampers (Fig. 22: 12 mm at d = 20 mm; Fig. 23) start from
+# random impactor states; the ensembles below measure how much the result depends on which.
+# The Kxy runs (93 rpm) borrow a key only: their spin scales their impactors' start speeds, and
+# no ensemble runs their cases.
 ENSEMBLES = [
     # 60 s runs: the ROB whirl settles at the overdamped pendulum root (15.8 s, see RUNS), so
     # after 10 s every clearance is still far from settled (C at 10 mm: 10.30 mm after 10 s,
@@ -211,7 +240,50 @@ def _amp(key, p):
     return lambda s: s[key]["amplitude_mm"][p]
 
 
+def _speed(key, p):
+    return lambda s: s[key]["whirl_speed_mm_s"][p]
+
+
+def _nearest(values, target):
+    """The entry of `values` nearest `target`: the paper's number names which mode it means."""
+    values = np.asarray(values, dtype=float)
+    return float(values[np.argmin(np.abs(values - target))])
+
+
+def _critical(key, kind, paper):
+    return lambda s: _nearest(s[key][f"{kind}_rpm"], paper)
+
+
+def _collar_peak(key, paper_rpm):
+    """Distance (m) below the collar's top A of the largest peak of the lateral shape strictly
+    inside the collar, for the forward critical speed nearest `paper_rpm`."""
+    def measure(s):
+        fw = np.asarray(s[key]["forward_rpm"], dtype=float)
+        return s[key]["forward_collar_peak_m"][int(np.argmin(np.abs(fw - paper_rpm)))]
+    return measure
+
+
+# The paper's d = 20 mm Kxy runs are "stable" with their orbit at D inside that clearance
+# (12 mm, Fig. 22); an unstable whirl leaves it within seconds (0.46 /s).
+KXY_CLEARANCE_MM = 20.0
+
+
 CLAIMS = [
+    Claim("ROB forward critical speed, 286 kg of impactors (Fig. 6)", 119.0, _critical("rob-modes", "forward", 119.0),
+          "rpm"),
+    Claim("ROB whirl mode at 119 rpm: its peak inside the collar (point C) lies 4.5 m below A (nodes 1.5 m apart)",
+          4.5, _collar_peak("rob-modes", 119.0), "m"),
+    Claim("ROB forward critical speed, 143 kg of impactors (Fig. 9)", 117.0,
+          _critical("rob-143-modes", "forward", 117.0), "rpm"),
+    Claim("DA forward critical speed (Fig. 14)", 91.0, _critical("da-modes", "forward", 91.0), "rpm"),
+    Claim("1.2 km string: first torsional critical speed (Figs 20-21)", 34.0,
+          _critical("da-long-modes", "torsional", 34.0), "rpm"),
+    Claim("DA, Kxy = 7 kN/m at 93 rpm: growth rate of the least stable mode (real part of 0.46 + 9.78j)", 0.46,
+          lambda s: s["kxy-modes"]["least_stable"][0], "1/s"),
+    Claim("DA, Kxy = 7 kN/m at 93 rpm: frequency of the least stable mode (imaginary part)", 9.78,
+          lambda s: s["kxy-modes"]["least_stable"][1], "rad/s"),
+    Claim("DA, Kxy = 7 kN/m at 93 rpm: damping ratio of the least stable mode", -0.05,
+          lambda s: -s["kxy-modes"]["least_stable"][0] / np.hypot(*s["kxy-modes"]["least_stable"]), ""),
     Claim("ROB amplitude at B, no impactors", 22.0, _amp("rob-none", "B"), "mm"),
     Claim("ROB amplitude at C, no impactors", 12.0, _amp("rob-none", "C"), "mm"),
     Claim("ROB amplitude at B, 286 kg, d = 10 mm", 14.0, _amp("rob-286", "B"), "mm"),
@@ -234,6 +306,20 @@ CLAIMS = [
           lambda s: all(s["rob-286"]["amplitude_mm"][p] < s["rob-none"]["amplitude_mm"][p] for p in "BC"), kind="trend"),
     Claim("ROB: 286 kg suppresses more than 143 kg (B and C)", "yes",
           lambda s: all(s["rob-286"]["amplitude_mm"][p] < s["rob-143"]["amplitude_mm"][p] for p in "BC"), kind="trend"),
+    # "the lateral velocities of points B and C in impacting decrease from 200 mm/s and 115 mm/s
+    # to 180 mm/s and 105 mm/s" as the impactor mass rises from 143 to 286 kg (Figs 8-10)
+    Claim("ROB peak lateral velocity at B, 143 kg, d = 10 mm", 200.0, _speed("rob-143", "B"), "mm/s"),
+    Claim("ROB peak lateral velocity at C, 143 kg, d = 10 mm", 115.0, _speed("rob-143", "C"), "mm/s"),
+    Claim("ROB peak lateral velocity at B, 286 kg, d = 10 mm", 180.0, _speed("rob-286", "B"), "mm/s"),
+    Claim("ROB peak lateral velocity at C, 286 kg, d = 10 mm", 105.0, _speed("rob-286", "C"), "mm/s"),
+    Claim("ROB: lateral velocities at B and C lower with 286 kg than with 143 kg", "yes",
+          lambda s: all(s["rob-286"]["whirl_speed_mm_s"][p] < s["rob-143"]["whirl_speed_mm_s"][p] for p in "BC"),
+          kind="trend"),
+    # Fig. 10 and its discussion: the heavier impactors follow the collar less closely, so they
+    # move a little faster relative to it, and by Eq. (3) dissipate more per impact.
+    Claim("ROB: the impactor at C moves faster relative to the collar with 286 kg than with 143 kg (peak speed)",
+          "yes", lambda s: s["rob-286"]["impactor_speed_mm_s"]["C"] > s["rob-143"]["impactor_speed_mm_s"]["C"],
+          kind="trend"),
     Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at B (amplitude d30 - d20)", "yes",
           _paired("rob-clearance", "amplitude_B", 0.03, 0.02), "mm", kind="paired"),
     Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at C (amplitude d30 - d20)", "yes",
@@ -283,6 +369,18 @@ CLAIMS = [
     Claim("1.2 km, Stribeck 3 kN: suppressed with dampers", "yes", lambda s: not s["long-s"]["stick_slip"], kind="trend"),
     Claim("Kxy = 7 kN/m, no dampers: amplitude at D after 10 s", 400.0, _amp("kxy-none", "D"), "mm"),
     Claim("Kxy = 7 kN/m with dampers: amplitude at D", 12.0, _amp("kxy", "D"), "mm"),
+    Claim("Kxy = 7 kN/m Coulomb, no dampers: unstable (the orbit at D beyond 20 mm after 10 s)", "yes",
+          lambda s: s["kxy-none"]["amplitude_mm"]["D"] > KXY_CLEARANCE_MM, kind="trend"),
+    Claim("Kxy = 7 kN/m Coulomb with dampers: stable (the orbit at D inside the 20 mm clearance)", "yes",
+          lambda s: s["kxy"]["amplitude_mm"]["D"] < KXY_CLEARANCE_MM, kind="trend"),
+    Claim("Kxy = 7 kN/m Coulomb, no dampers: stick-slip (Fig. 22, 8-10 s)", "yes",
+          lambda s: s["kxy-none"]["stick_slip"], kind="trend"),
+    Claim("Kxy = 7 kN/m Coulomb with dampers: stick-slip completely suppressed", "yes",
+          lambda s: not s["kxy"]["stick_slip"], kind="trend"),
+    Claim("Kxy = 7 kN/m Stribeck, no dampers: unstable (the orbit at D beyond 20 mm after 10 s; Fig. 23)", "yes",
+          lambda s: s["kxy-st-none"]["amplitude_mm"]["D"] > KXY_CLEARANCE_MM, kind="trend"),
+    Claim("Kxy = 7 kN/m Stribeck with dampers: stable (the orbit at D inside the 20 mm clearance)", "yes",
+          lambda s: s["kxy-st"]["amplitude_mm"]["D"] < KXY_CLEARANCE_MM, kind="trend"),
 ]
 
 # Impactor figures: (file stem, title, [(run key, legend)], point); `drilljax.plots.impactor_orbits`
@@ -307,5 +405,8 @@ FIGURES = [
     ("fig20-21_da_long", "1.2 km string at 34 rpm", [("long-c-none", "Coulomb 30 kN, none"), ("long-c", "Coulomb 30 kN, dampers"),
                                                      ("long-s-none", "Stribeck 3 kN, none"), ("long-s", "Stribeck 3 kN, dampers")],
      "D", True),
-    ("fig22-23_kxy", "Cross-coupled stiffness 7 kN/m at 93 rpm, point D", [("kxy-none", "no dampers"), ("kxy", "dampers")], "D", True),
+    ("fig22_kxy", "Cross-coupled stiffness 7 kN/m at 93 rpm, Coulomb, point D",
+     [("kxy-none", "no dampers"), ("kxy", "dampers")], "D", True),
+    ("fig23_kxy_stribeck", "Cross-coupled stiffness 7 kN/m at 93 rpm, Stribeck, point D",
+     [("kxy-st-none", "no dampers"), ("kxy-st", "dampers")], "D", True),
 ]

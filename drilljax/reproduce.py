@@ -35,9 +35,11 @@ from .paper import (
     ENSEMBLES,
     FIGURES,
     IMPACTOR_FIGURES,
+    MODAL_RUNS,
     RUNS,
     STEADY_RUNS,
     Ensemble,
+    ModalRun,
     Run,
     SteadyRun,
 )
@@ -60,10 +62,14 @@ def _case(run: Run | Ensemble, quick: bool):
     return build(load_case_dict(run.case, _overrides(run, quick)))
 
 
-def command(run: Run | Ensemble | SteadyRun, quick: bool = False) -> str:
+def command(run: Run | Ensemble | SteadyRun | ModalRun, quick: bool = False) -> str:
     """The command line that reruns one run (`drilljax simulate`, from the same random start
-    where the run has one), one ensemble (`drilljax sweep`) or one steady run (`drilljax sweep
-    --method steady` at the case's own clearance) of `reproduce` on its own."""
+    where the run has one), one ensemble (`drilljax sweep`), one steady run (`drilljax sweep
+    --method steady` at the case's own clearance) or one modal run (`drilljax modes`) of
+    `reproduce` on its own."""
+    if isinstance(run, ModalRun):
+        rpm = [] if run.rpm is None else [f"--rpm={float(run.rpm)!r}"]
+        return shlex.join(["drilljax", "modes", run.case, *(f"--set={o}" for o in run.overrides), *rpm, "--json"])
     if isinstance(run, SteadyRun):
         clearance = load_case_dict(run.case, run.overrides)["impactors"]["clearance"]
         argv = ["sweep", run.case, *(f"--set={o}" for o in run.overrides),
@@ -80,9 +86,10 @@ def command(run: Run | Ensemble | SteadyRun, quick: bool = False) -> str:
     return shlex.join(["drilljax", *argv])
 
 
-def commands_markdown(runs, ensembles, quick: bool, steady_runs=()) -> str:
+def commands_markdown(runs, ensembles, quick: bool, steady_runs=(), modal_runs=()) -> str:
     lines = ["## Rerun one", "", "Each run and ensemble above on its own (`--out` writes its results file):", ""]
-    lines += [f"- `{r.key}` ({r.label}): `{command(r, quick)}`" for r in (*runs, *ensembles, *steady_runs)]
+    lines += [f"- `{r.key}` ({r.label}): `{command(r, quick)}`"
+              for r in (*runs, *ensembles, *steady_runs, *modal_runs)]
     return "\n".join(lines) + "\n"
 
 
@@ -168,6 +175,38 @@ def run_steady(steady_runs=STEADY_RUNS, progress: bool = True) -> dict:
     return out
 
 
+def modal_summary(case, rpm=None) -> dict:
+    """JSON-ready summary of a case's linear model (`drilljax.modal_analysis`): the forward and
+    torsional critical speeds in 0-300 rpm, for each forward one the distance (m) below the
+    collar's top A of the largest peak of its lateral shape strictly inside the collar (NaN if
+    none), and the least stable root at `rpm` as ``[real, imaginary]`` (1/s, rad/s)."""
+    from .reports import modal_analysis
+
+    m = modal_analysis(case, rpm, shapes=True)
+    top, bottom = case.node("A"), case.node("B")
+    forward, peaks = [], []
+    for e in m["critical_speeds"]:
+        if e["kind"] != "lateral" or e["whirl"] != "forward":
+            continue
+        depth, amp = np.asarray(e["shape"]["depth_m"]), np.abs(np.asarray(e["shape"]["lateral"]))
+        inner = [i for i in range(top + 1, bottom) if amp[i] >= amp[i - 1] and amp[i] >= amp[i + 1]]
+        forward.append(e["rpm"])
+        peaks.append(float(depth[max(inner, key=lambda i: amp[i])] - depth[top]) if inner else float("nan"))
+    return dict(forward_rpm=forward, forward_collar_peak_m=peaks,
+                torsional_rpm=[e["rpm"] for e in m["critical_speeds"] if e["kind"] == "torsional"],
+                least_stable=list(m["least_stable"]["eigenvalue"]), rpm=m["rpm"])
+
+
+def run_modal(modal_runs=MODAL_RUNS, progress: bool = True) -> dict:
+    """The linear model of every modal run; returns ``{key: modal_summary}``."""
+    out = {}
+    for r in modal_runs:
+        if progress:
+            print(f"reproduce: {r.label} (modes)", file=sys.stderr)
+        out[r.key] = modal_summary(build(load_case_dict(r.case, r.overrides)), r.rpm)
+    return out
+
+
 def verdict(mean: float, stderr: float, starts: int) -> str:
     """``"holds"``, ``"fails"`` or ``"unresolved"`` for a difference the paper says is positive:
     where the `CONFIDENCE` t interval ``mean +- t(starts - 1) stderr`` lies."""
@@ -242,7 +281,9 @@ def markdown_table(rows: list[dict]) -> str:
             n = f" ({r['starts']} starts)" if "starts" in r else ""
             lines.append(f"| {r['claim']} | {r['paper']} {r['unit']} | no value{n} | not finite |")
         else:
-            dev = f"{100 * r['deviation']:+.0f} %" + ("" if r["within_25_percent"] else " (outside 25 %)")
+            pct = 100 * r["deviation"]
+            dev = (f"{pct:+.1f} %" if abs(pct) < 1 else f"{pct:+.0f} %") + ("" if r["within_25_percent"]
+                                                                         else " (outside 25 %)")
             se = f" ± {r['stderr']:.2g}" if r.get("stderr") is not None else ""
             n = f" ({r['starts']} starts)" if "starts" in r else ""
             value = f"{r['drilljax']:.3g}{se} {r['unit']}{n}"
@@ -297,26 +338,29 @@ def figures(results: dict, out: Path) -> list[Path]:
 
 
 def reproduce(out: str | Path, quick: bool = False, progress: bool = True, runs=RUNS,
-              ensembles=ENSEMBLES, steady_runs=STEADY_RUNS) -> list[dict]:
-    """Run the paper's cases, ensembles and fixed points, write figures, ``summaries.json`` (with
-    the command that reruns each on its own), ``comparison.md`` and ``comparison.json`` to `out`."""
+              ensembles=ENSEMBLES, steady_runs=STEADY_RUNS, modal_runs=MODAL_RUNS) -> list[dict]:
+    """Run the paper's cases, ensembles, fixed points and linear models, write figures,
+    ``summaries.json`` (with the command that reruns each on its own), ``comparison.md`` and
+    ``comparison.json`` to `out`."""
     out = Path(out)
-    keys = [item.key for item in (*runs, *ensembles, *steady_runs)]
+    items = (*runs, *ensembles, *steady_runs, *modal_runs)
+    keys = [item.key for item in items]
     clash = {k for k in keys if keys.count(k) > 1}
     if clash:
-        raise ValueError(f"run, ensemble and steady-run keys must differ: {sorted(clash)}")
+        raise ValueError(f"run, ensemble, steady-run and modal-run keys must differ: {sorted(clash)}")
+    summaries = run_modal(modal_runs, progress)
     results = run_all(runs, quick, progress, ensembles)
-    summaries = {k: summary(c, r) for k, (c, r) in results.items()}
+    summaries.update({k: summary(c, r) for k, (c, r) in results.items()})
     summaries.update(run_ensembles(ensembles, quick, progress))
     summaries.update(run_steady(steady_runs, progress))
-    for item in (*runs, *ensembles, *steady_runs):
+    for item in items:
         summaries[item.key]["command"] = command(item, quick)
     rows = compare(summaries)
     figures(results, out)
     write_atomic(out / "summaries.json",
                  lambda p: Path(p).write_text(json.dumps(json_ready(summaries), indent=2, allow_nan=False)))
     write_atomic(out / "comparison.json", lambda p: Path(p).write_text(json.dumps(rows, indent=2)))
-    md = markdown_table(rows) + "\n" + commands_markdown(runs, ensembles, quick, steady_runs)
+    md = markdown_table(rows) + "\n" + commands_markdown(runs, ensembles, quick, steady_runs, modal_runs)
     write_atomic(out / "comparison.md", lambda p: Path(p).write_text(md))
     if progress:
         print(markdown_table(rows))

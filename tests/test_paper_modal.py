@@ -1,4 +1,4 @@
-"""Modal results of the paper's cases (Liu et al., J. Vib. Acoust. 2016) and gyroscopic physics.
+"""Modal results of the paper's cases (Hu, Palazzolo & Karkoub, J. Vib. Acoust. 2016) and gyroscopic physics.
 
 Paper numbers: rob bending critical speed 119 rpm with peaks at C and B (Fig. 6); with 143 kg of
 impactors 117 rpm (Fig. 9); da 91 rpm, the first bending mode of the pinned collar span

@@ -12,7 +12,18 @@ from drilljax import replace
 from drilljax import reproduce as rp
 from drilljax.ensemble import ensemble_keys, random_offsets
 from drilljax.grid import Axis
-from drilljax.paper import CLAIMS, ENSEMBLES, EVEN, RUNS, STEADY_RUNS, Ensemble, Run, SteadyRun
+from drilljax.paper import (
+    CLAIMS,
+    ENSEMBLES,
+    EVEN,
+    MODAL_RUNS,
+    RUNS,
+    STEADY_RUNS,
+    Ensemble,
+    ModalRun,
+    Run,
+    SteadyRun,
+)
 from drilljax.sweep import _dataset
 
 
@@ -140,6 +151,38 @@ def test_riding_claims_read_the_fixed_points():
     assert stable["drilljax"] == "no" and not stable["agrees"]
 
 
+def test_modal_claims_read_the_linear_models():
+    """The linear rows take the critical speed nearest the paper's, the collar peak of that
+    forward mode, and the growth rate, frequency and damping ratio of the least stable root."""
+    s = {"rob-modes": {"forward_rpm": [100.0, 118.9, 150.0], "forward_collar_peak_m": [3.0, 4.5, 6.0],
+                       "torsional_rpm": [294.5]},
+         "da-long-modes": {"forward_rpm": [], "forward_collar_peak_m": [], "torsional_rpm": [33.9, 103.5]},
+         "kxy-modes": {"least_stable": [0.5, 10.0]}}
+    rows = {r["claim"]: r for r in rp.compare(s)}
+    assert len(rows) == 6  # rob-143-modes and da-modes are missing: their rows are left out
+    assert rows["ROB forward critical speed, 286 kg of impactors (Fig. 6)"]["drilljax"] == 118.9
+    peak = next(r for k, r in rows.items() if k.startswith("ROB whirl mode at 119 rpm"))
+    assert peak["drilljax"] == 4.5 and peak["deviation"] == 0.0
+    assert rows["1.2 km string: first torsional critical speed (Figs 20-21)"]["drilljax"] == 33.9
+    zeta = next(r for k, r in rows.items() if "damping ratio" in k)
+    assert zeta["drilljax"] == pytest.approx(-0.5 / np.hypot(0.5, 10.0), abs=1e-3)
+    assert next(r for k, r in rows.items() if "growth rate" in k)["drilljax"] == 0.5
+
+
+def test_modal_summary_of_the_rob_string():
+    """`modal_summary` lists the forward critical speeds with the peak of each shape inside the
+    collar: at 119 rpm it is C, 4.5 m below A (Fig. 6); the least stable root is [re, im]."""
+    from drilljax import load_case
+
+    m = rp.modal_summary(load_case("rob"))
+    i = int(np.argmin(np.abs(np.asarray(m["forward_rpm"]) - 119.0)))
+    assert m["forward_rpm"][i] == pytest.approx(118.9, abs=0.05)  # measured 118.86 rpm
+    assert m["forward_collar_peak_m"][i] == 4.5
+    assert np.isnan(m["forward_collar_peak_m"][0])  # the pendulum mode bends nowhere inside the collar
+    assert len(m["least_stable"]) == 2 and m["rpm"] == 119.0
+    assert m["torsional_rpm"] and all(0.0 <= r <= 300.0 for r in m["torsional_rpm"])
+
+
 def test_ensemble_needs_two_starts_and_its_own_key(tmp_path):
     with pytest.raises(ValueError, match="at least 2"):
         Ensemble("e", "rob", (), "impactors.clearance", (0.01,), "one start", quick_members=1)
@@ -194,8 +237,8 @@ def _offsets(key, case):
 def test_random_start_runs_share_the_ensembles_first_start():
     """A run that names an ensemble starts where that ensemble's first member starts at the
     run's clearance: the same impactor offsets and velocities relative to the collar (they
-    depend on the key, the clearance, the spin and the impactor count). Only the Kxy run,
-    at 93 rpm, borrows a key from an ensemble run at 91 rpm."""
+    depend on the key, the clearance, the spin and the impactor count). Only the Kxy runs,
+    at 93 rpm, borrow a key from an ensemble run at 91 rpm."""
     by_key = {e.key: e for e in ENSEMBLES}
     shared = set()
     for r in (r for r in RUNS if r.ensemble):
@@ -210,7 +253,7 @@ def test_random_start_runs_share_the_ensembles_first_start():
                     for v in e.values]
             if any(same):
                 shared.add(r.key)
-    assert shared == {r.key for r in RUNS if r.ensemble} - {"kxy"}
+    assert shared == {r.key for r in RUNS if r.ensemble} - {"kxy", "kxy-st"}
     assert {"rob-d10r", "rob-d20r", "rob-d30r", "da-even", "da-mode", "st-mu035"} <= shared
 
 
@@ -232,6 +275,11 @@ def test_each_run_and_ensemble_has_a_command_that_reruns_it(quick):
     from drilljax.sweep import prepare
 
     parser = build_parser()
+    for item in MODAL_RUNS:  # a linear model: `drilljax modes` at the run's speed
+        args = parser.parse_args(shlex.split(rp.command(item, quick))[1:])
+        assert args.command == "modes" and args.json and args.rpm == item.rpm
+        assert _same_case(build(load_case_dict(args.case, args.overrides)),
+                          build(load_case_dict(item.case, item.overrides))), item.key
     for item in STEADY_RUNS:  # a fixed point: `drilljax sweep --method steady` at the case's clearance
         args = parser.parse_args(shlex.split(rp.command(item, quick))[1:])
         case, axes, _ = prepare(args.case, args.overrides, args.grid, args.duration)
@@ -273,9 +321,12 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     ens = [Ensemble("rob-clearance", "rob", (EVEN, *small), "impactors.clearance", (0.01, 0.02, 0.03), "clearance",
                     quick_members=2)]
     steady = [SteadyRun("rob-286-riding", "rob", (EVEN, *small), "riding")]
-    rows = rp.reproduce(tmp_path, quick=True, progress=False, runs=runs, ensembles=ens, steady_runs=steady)
+    modal = [ModalRun("rob-modes", "rob", (EVEN,), "modes")]
+    rows = rp.reproduce(tmp_path, quick=True, progress=False, runs=runs, ensembles=ens, steady_runs=steady,
+                        modal_runs=modal)
     riding = {c.text for c in CLAIMS if "286 kg, d = 10 mm" in c.text and "wall-riding" in c.text}
-    assert len(riding) == 3 and {r["claim"] for r in rows} == ROB_PAIRED | riding
+    linear = {c.text for c in CLAIMS if c.text.startswith(("ROB forward critical speed, 286 kg", "ROB whirl mode"))}
+    assert len(riding) == 3 and len(linear) == 2 and {r["claim"] for r in rows} == ROB_PAIRED | riding | linear
     paired = [r for r in rows if r["claim"] in ROB_PAIRED]
     assert all(r["starts"] == 2 and np.isfinite(r["difference"]) for r in paired)
     for r in rows:
@@ -291,5 +342,6 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     assert summaries["rob-d20r"]["command"] == rp.command(runs[0], True)
     assert summaries["rob-clearance"]["command"] == rp.command(ens[0], True)
     assert summaries["rob-286-riding"]["command"] == rp.command(steady[0], True)
+    assert summaries["rob-modes"]["command"] == rp.command(modal[0], True) and f"`{rp.command(modal[0])}`" in md
     assert summaries["rob-286-riding"]["ok"] and summaries["rob-286-riding"]["contact_fraction"] == 1.0
     assert (tmp_path / "fig11-13_rob_clearance.png").exists() and (tmp_path / "fig12-13_rob_impactor.png").exists()

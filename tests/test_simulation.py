@@ -300,7 +300,8 @@ def test_simulate_json(capsys):
 
     assert main(["simulate", "rob", "--duration", "0.3", "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
-    assert set(s["amplitude_mm"]) == {"B", "C", "D"}
+    assert set(s["amplitude_mm"]) == set(s["whirl_speed_mm_s"]) == {"B", "C", "D"}
+    assert set(s["impactor_speed_mm_s"]) == {"C", "D"}  # B, the collar's end, holds no impactor
     assert set(s["bit_rpm"]) == {"min", "max", "mean"}
     assert isinstance(s["stick_slip"], bool) and isinstance(s["impacts"], int) and s["steps"] > 0
     assert s["start"] == {"impactors": "case"}
@@ -519,6 +520,42 @@ def test_impact_speed_is_the_approach_speed_before_each_onset_in_the_window():
                                   "impactor_rel_velocity": jnp.zeros((11, 0, 2))},
                   final=None, steps=0, result=0, lowest_lateral_eigenvalue=1.0, nodes=())
     assert float(impact_speed(case, none)) == 0.0
+
+
+def test_whirl_speed_of_the_synchronous_orbit_is_amplitude_times_spin():
+    """On the `rotating` start without impactors the string whirls on its linear unbalance orbit,
+    a circle turning at the spin, so each point's peak lateral speed is its amplitude times the
+    spin (the paper's velocity plots, Figs 7-10); with no impactors there is no impactor speed."""
+    case = drilljax.load_case("rob", ["impactors.enabled=false", "simulation.duration=1.0",
+                                      "simulation.window=0.5"])
+    s = summary(case, simulate(case))
+    spin = float(case.operation.rpm) * RPM
+    assert set(s["whirl_speed_mm_s"]) == {"B", "C", "D"} and s["impactor_speed_mm_s"] == {}
+    for p in "BCD":  # measured: 1e-9 apart (B 224 mm/s at 17.95 mm)
+        assert s["whirl_speed_mm_s"][p] == pytest.approx(s["amplitude_mm"][p] * spin, rel=1e-6), p
+
+
+def test_impactor_speed_is_the_peak_relative_speed_at_the_points_station():
+    """The impactor speed at a named collar point is the largest speed, over the final window, of
+    the impactor at that point's station relative to it; other impactors and earlier samples do
+    not count. ROB's C (4.5 m below A) and D (7.5 m) are the 3rd and 5th of its 9 stations; B,
+    the collar's bottom end, holds none."""
+    from drilljax.metrics import impactor_speed, impactor_stations
+    from drilljax.simulate import Result
+
+    case = drilljax.load_case("rob", ["simulation.window=0.5"])
+    assert impactor_stations(case) == {"C": 2, "D": 4}
+    assert impactor_stations(drilljax.load_case("rob", ["impactors.enabled=false"])) == {}
+    ts = jnp.linspace(0.0, 1.0, 11)  # the window holds samples 5-10
+    vel = np.zeros((11, 9, 2))
+    vel[2, 2] = (3.0, 4.0)  # before the window: ignored
+    vel[7, 2] = (0.3, -0.4)  # C's impactor: 0.5 m/s at sample 7 ...
+    vel[9, 2] = (0.2, 0.0)  # ... 0.2 m/s at sample 9
+    vel[8, 3] = (9.0, 0.0)  # another impactor: ignored
+    res = Result(ts=ts, outputs={"impactor_rel_velocity": jnp.asarray(vel)}, final=None, steps=0, result=0,
+                 lowest_lateral_eigenvalue=1.0, nodes=())
+    assert float(impactor_speed(case, res, "C")) == pytest.approx(0.5)
+    assert float(impactor_speed(case, res, "D")) == 0.0
 
 
 def test_impact_speed_of_an_impactor_thrown_at_its_wall():
