@@ -5,7 +5,8 @@ side of its cup and carried round with the whirl: it rolls there without slippin
 neither impacts nor rubs. With the textbook contact damping (``impactors.damping_along =
 'normal'``) it dissipates nothing; the paper's law also damps the turning of the line of
 centres, ``c (w C0)^2`` per impactor, which is small against the whirl's energy once the
-orbit is wide (docs/assumptions.md, Kxy section). The string then moves as if each
+orbit is wide (docs/assumptions.md, "Cross-coupled stiffness below and above the stability
+threshold"). The string then moves as if each
 impactor were a point mass fixed at its collar station, and the linear model of that
 string (`attach_impactors`, then `drilljax.modal.complex_modes`) predicts the whirl's
 growth rate and frequency. The simulation converges to it as the orbit grows against the

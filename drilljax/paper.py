@@ -75,7 +75,7 @@ class SteadyRun:
 
 
 # The paper's ROB amplitudes with impactors are those of the wall-riding whirl, where drilljax's
-# ROB transients (RUNS) settle after some 100 s (docs/assumptions.md, ROB rows). The riding
+# ROB transients (RUNS) settle after some 100 s (docs/assumptions.md, "ROB with impactors"). The riding
 # impactors roll without slip, so the whirl's stability hangs on the friction law's slope at zero
 # slip, which the sliding smoothing width sets, against the paper's damping of the turning line
 # of centres: at the default 10 mm/s it is unstable (+0.034 and +0.107 /s; the 143 kg transient
@@ -119,7 +119,7 @@ RUNS = [
     # root (-0.063 /s, a 15.8 s time constant; `drilljax modes rob` prints it): the first impacts
     # push the orbit's centre off the axis and it drifts back at that rate. After 10 s B is still
     # 23 % above its settled value, after 100 s within 0.1 %, on the wall-riding whirl
-    # (docs/assumptions.md, ROB rows).
+    # (docs/assumptions.md, "ROB with impactors").
     Run("rob-286", "rob", (EVEN,), "ROB 119 rpm, 286 kg, d = 10 mm", 100.0),
     Run("rob-143", "rob", (HALF, "operation.rpm=117.0"), "ROB 117 rpm, 143 kg, d = 10 mm", 100.0),
     # The clearance comparison's first start, as long as its ensemble (ENSEMBLES).
@@ -138,10 +138,15 @@ RUNS = [
     Run("st-mode", "da", ST_D20,
         "DA Stribeck, mode-oriented, d = 20 mm, random start", ensemble="st-mu035-random"),
     Run("st-mu035", "da", ST_MU035, "DA Stribeck, d = 20 mm, mu_A = 0.35, random start", ensemble="st-mu035-random"),
-    Run("long-c-none", "da-long", OFF + ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, no dampers", 20.0),
-    Run("long-c", "da-long", ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, dampers", 20.0),
-    Run("long-s-none", "da-long", OFF + (STRIBECK[0], "operation.wob=3000.0"), "1.2 km Stribeck 3 kN, no dampers", 20.0),
-    Run("long-s", "da-long", (STRIBECK[0], "operation.wob=3000.0"), "1.2 km Stribeck 3 kN, dampers", 20.0),
+    # The 1.2 km string has no torsional mud damping: started from rest, its bit swings at the
+    # first torsional mode (3.6 rad/s) for as long as nothing damps it. Without the damper the
+    # swing does not decay; with it, it decays over a minute or two (after 20 s both swing alike,
+    # 12.8-54.2 against 11.8-56.4 rpm), so these runs last 100 s (docs/assumptions.md, "1.2 km string").
+    Run("long-c-none", "da-long", OFF + ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, no dampers", 100.0),
+    Run("long-c", "da-long", ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, dampers", 100.0),
+    Run("long-s-none", "da-long", OFF + (STRIBECK[0], "operation.wob=3000.0"), "1.2 km Stribeck 3 kN, no dampers",
+        100.0),
+    Run("long-s", "da-long", (STRIBECK[0], "operation.wob=3000.0"), "1.2 km Stribeck 3 kN, dampers", 100.0),
     Run("kxy-none", "da", OFF + KXY, "Kxy 7 kN/m 93 rpm, no dampers"),
     Run("kxy", "da", KXY_D20, "Kxy 7 kN/m 93 rpm, dampers, mode-oriented, d = 20 mm, random start",
         ensemble="st-mu035-random"),
@@ -166,7 +171,7 @@ ENSEMBLES = [
     # settled, each trend but C at 20 against 30 mm resolves with them; that one is small if
     # it is there at all (-0.03 to +0.34 mm of about 7 in two evaluations of the same starts,
     # whose settled motion at 20 and 30 mm is chaotic down to rounding; +0.04 +- 0.06 mm from
-    # 36 starts, about 2.4 CPU hours; docs/assumptions.md, clearance row).
+    # 36 starts, about 2.4 CPU hours; docs/assumptions.md, "Clearance comparison").
     Ensemble("rob-clearance", "rob", (EVEN,), "impactors.clearance", (0.01, 0.02, 0.03),
              "ROB 119 rpm, 286 kg, d = 10 / 20 / 30 mm, random impactor starts", members=12, duration=60.0),
     Ensemble("da-even-random", "da", (EVEN,), "impactors.clearance", (0.01,),

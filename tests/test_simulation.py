@@ -137,6 +137,31 @@ def test_torsional_damper_removes_stick_slip(coulomb_runs):
     assert s["bit_rpm"]["min"] > 0.5 * 91.0
 
 
+def test_damper_ends_the_long_strings_coulomb_swing():
+    """The 1.2 km string on a Coulomb bit at 30 kN (the paper's Fig. 20), from rest: the bit breaks
+    free and swings at the first torsional mode. With no torsional mud damping and a sliding torque
+    that does not fall with speed, nothing but the damper damps that swing: without it the swing
+    grows (measured: 12.6-55.0 rpm over 4-8 s, 0.07-68.6 rpm over 96-100 s, stick-slip by the
+    issue's flag), with it it decays into the band of no stick-slip (13.5-53.7 rpm, then
+    22.1-45.9 rpm). Impactors off and 4 lateral modes (the lateral motion plays no part here)."""
+    top = 34.0
+    swing = {}
+    for damper in (True, False):
+        case = drilljax.load_case("da-long", ["impactors.enabled=false",
+                                              f"torsional_damper.enabled={str(damper).lower()}",
+                                              "simulation.duration=100.0", "simulation.lateral_modes=4",
+                                              "simulation.save_rate=100.0"])
+        res = check(simulate(case))
+        ts, w = np.asarray(res.ts), np.asarray(res.outputs["bit_speed"]) / RPM
+        early, late = w[(ts >= 4.0) & (ts <= 8.0)], w[ts >= 96.0]
+        swing[damper] = (early.max() - early.min(), late.max() - late.min())
+        flagged = late.min() < 0.1 * top or late.max() > 1.5 * top
+        assert flagged != damper, (damper, late.min(), late.max())
+    assert swing[True][1] < 0.7 * swing[True][0]  # measured 0.59
+    assert swing[False][1] > swing[False][0]  # measured 1.62
+    assert swing[True][1] < 0.5 * swing[False][1]
+
+
 def _short(case_name, extra, T=0.3):
     return build(load_case_dict(case_name, ["simulation.start='rotating'", f"simulation.duration={T}",
                                             f"simulation.window={T / 2}", "simulation.save_rate=2000.0"] + extra))

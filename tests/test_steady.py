@@ -188,16 +188,28 @@ def test_riding_start_runs_on_the_riding_whirl(metrics_fn, capsys):
     assert s["contact_fraction"] == 1.0 and s["impacts"] == 0
 
 
-def torsional_growth_rate(vf):
-    """Largest real part of the linearised torsion of steady rotation, built by hand: the
-    reduced model's torsional modes, the Stribeck law's slope at the bit (Eq. 22) and the damper
-    (Eq. 23) as a body of inertia ``J_A`` coupled to the bit node by ``c_M`` plus its support
-    friction's slope at zero slip, ``T_A / width`` (the friction smoothed as ``tanh``)."""
-    m = vf.model
-    lam, phi = np.asarray(m.lam_tor), np.asarray(m.tor_rows[vf.bit_row])
+def bit_slope(vf):
+    """``d(torque on bit) / d(bit speed)`` at the top-drive speed, by hand (> 0: a negative
+    damping): the Stribeck law's (Eq. 22) or the smoothed Coulomb law's, whose static excess
+    ``T_stt - T_sld`` decays as ``exp(-|omega| / coulomb_decay)``; the sign's ``tanh`` is flat
+    there (``sech^2`` of hundreds)."""
     W, T0, L, w = (float(x) for x in (vf.spin, vf.bit_static, vf.bit_lambda, vf.angular_width))
     sa = np.sqrt(W**2 + w**2) - w  # the smoothed |omega| and its slope, as in `drilljax.smoothing`
-    slope = T0 * L * (W / (sa + w)) / (1 + L * sa) ** 2  # d(torque on bit)/d(bit speed) > 0
+    if vf.bit_model == "stribeck":
+        return T0 * L * (W / (sa + w)) / (1 + L * sa) ** 2
+    assert vf.bit_model == "coulomb"
+    d = float(vf.coulomb_decay)
+    return (1 - float(vf.bit_ratio)) * T0 / d * np.exp(-sa / d) * (W / (sa + w))
+
+
+def torsional_growth_rate(vf):
+    """Largest real part of the linearised torsion of steady rotation, built by hand: the
+    reduced model's torsional modes, the bit law's slope (`bit_slope`) and the damper (Eq. 23)
+    as a body of inertia ``J_A`` coupled to the bit node by ``c_M`` plus its support friction's
+    slope at zero slip, ``T_A / width`` (the friction smoothed as ``tanh``)."""
+    m = vf.model
+    lam, phi = np.asarray(m.lam_tor), np.asarray(m.tor_rows[vf.bit_row])
+    slope, w = bit_slope(vf), float(vf.angular_width)
     n = lam.size
     if vf.damper_enabled:
         c, J = float(vf.damper_damping) + float(vf.damper_friction_torque) / w, float(vf.damper_inertia)
@@ -210,6 +222,31 @@ def torsional_growth_rate(vf):
     A[n:2 * n, -1] = phi * c
     A[-1, n:2 * n], A[-1, -1] = c * phi / J, -c / J
     return float(np.max(np.linalg.eigvals(A).real)), slope
+
+
+def test_coulomb_steady_rotation_of_the_long_string_is_held_by_the_damper(metrics_fn):
+    """The 1.2 km string on a Coulomb bit at 30 kN: the paper's law slides at a constant
+    ``T_sld``, so steady rotation has no negative damping, and with nothing else damping the torsion
+    only the damper makes it stable. At da-long's own ``coulomb_decay`` (0.1 rad/s) the smoothed
+    law is that limit at 34 rpm: with the damper steady rotation decays at -0.00097 /s (a 1000 s time
+    constant), the same when the decay is halved, and it matches the torsion linearised by hand;
+    without it it is neutral (|Re| ~ 1e-14). At the default 0.5 rad/s the decay's tail leaves a
+    negative damping of 0.29 N m s/rad at 34 rpm, more than the nearly locked damper takes off:
+    unstable (+0.0028 /s), a smoothing artefact."""
+    base = ["impactors.enabled=false", "operation.wob=30000.0", "simulation.lateral_modes=4"]
+    rates = {}
+    for damper in (True, False):
+        for decay in (None, 0.05, 0.5):
+            extra = [] if decay is None else [f"smoothing.coulomb_decay={decay}"]
+            case = dj.load_case("da-long", [*base, f"torsional_damper.enabled={str(damper).lower()}", *extra])
+            s = metrics_fn(case)
+            rates[damper, decay] = float(s["max_real_eig"])
+            assert float(s["max_real_eig"]) == pytest.approx(torsional_growth_rate(build_vector_field(case))[0],
+                                                             rel=1e-6, abs=1e-12)
+    assert float(dj.load_case("da-long").smoothing.coulomb_decay) == 0.1
+    assert rates[True, None] < -5e-4 and rates[True, 0.05] == pytest.approx(rates[True, None], rel=1e-3)
+    assert abs(rates[False, None]) < 1e-9 and abs(rates[False, 0.05]) < 1e-9
+    assert rates[True, 0.5] > 1e-3 and rates[False, 0.5] > rates[True, 0.5]
 
 
 @pytest.mark.parametrize("damper", [False, True])
