@@ -124,7 +124,8 @@ SCHEMA: dict = {
         "gap": Key("float", "m", "Width of the smoothed contact onset max(delta, 0).", 1e-6, "positive"),
         "sliding_speed": Key("float", "m/s", "Width of the smoothed sign of impactor/housing sliding.", 1e-2, "positive"),
         "angular_speed": Key("float", "rad/s", "Width of the smoothed sign at the bit and the damper support.", 1e-2, "positive"),
-        "coulomb_decay": Key("float", "rad/s", "Bit speed over which the Coulomb torque falls from T_stt to T_sld.", 0.5, "positive"),
+        "coulomb_decay": Key("float", "rad/s", "Bit speed over which the Coulomb torque falls from T_stt to T_sld.", 0.1,
+                             "positive"),
     },
     "lumped_masses": {  # an array of tables
         "point": Key("str", "-", "Named point of attachment."),

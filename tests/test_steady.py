@@ -227,12 +227,12 @@ def torsional_growth_rate(vf):
 def test_coulomb_steady_rotation_of_the_long_string_is_held_by_the_damper(metrics_fn):
     """The 1.2 km string on a Coulomb bit at 30 kN: the paper's law slides at a constant
     ``T_sld``, so steady rotation has no negative damping, and with nothing else damping the torsion
-    only the damper makes it stable. At da-long's own ``coulomb_decay`` (0.1 rad/s) the smoothed
-    law is that limit at 34 rpm: with the damper steady rotation decays at -0.00097 /s (a 1000 s time
+    only the damper makes it stable. At the default ``coulomb_decay`` (0.1 rad/s) the smoothed law
+    is that limit at 34 rpm: with the damper steady rotation decays at -0.00097 /s (a 1000 s time
     constant), the same when the decay is halved, and it matches the torsion linearised by hand;
-    without it it is neutral (|Re| ~ 1e-14). At the default 0.5 rad/s the decay's tail leaves a
-    negative damping of 0.29 N m s/rad at 34 rpm, more than the nearly locked damper takes off:
-    unstable (+0.0028 /s), a smoothing artefact."""
+    without it it is neutral (|Re| ~ 1e-14). A decay of 0.5 rad/s (the default until it was found
+    too wide) leaves its tail a negative damping of 0.29 N m s/rad at 34 rpm, more than the nearly
+    locked damper takes off: unstable (+0.0028 /s), a smoothing artefact."""
     base = ["impactors.enabled=false", "operation.wob=30000.0", "simulation.lateral_modes=4"]
     rates = {}
     for damper in (True, False):
@@ -243,7 +243,7 @@ def test_coulomb_steady_rotation_of_the_long_string_is_held_by_the_damper(metric
             rates[damper, decay] = float(s["max_real_eig"])
             assert float(s["max_real_eig"]) == pytest.approx(torsional_growth_rate(build_vector_field(case))[0],
                                                              rel=1e-6, abs=1e-12)
-    assert float(dj.load_case("da-long").smoothing.coulomb_decay) == 0.1
+    assert float(dj.load_case("da-long").smoothing.coulomb_decay) == 0.1  # the default
     assert rates[True, None] < -5e-4 and rates[True, 0.05] == pytest.approx(rates[True, None], rel=1e-3)
     assert abs(rates[False, None]) < 1e-9 and abs(rates[False, 0.05]) < 1e-9
     assert rates[True, 0.5] > 1e-3 and rates[False, 0.5] > rates[True, 0.5]
