@@ -264,6 +264,12 @@ def compare(summaries: dict) -> list[dict]:
     return rows
 
 
+def _three_figures(x: float) -> str:
+    """`x` to 3 significant figures, trailing zeros kept below 100 (5.00, 18.0, 119, 5.17e+03)."""
+    s = f"{x:.3g}"
+    return f"{x:#.3g}".rstrip(".") if abs(x) < 100 and "e" not in s else s
+
+
 def markdown_table(rows: list[dict]) -> str:
     lines = ["| claim | paper | drilljax | agreement |", "|---|---|---|---|"]
     words = {"holds": "trend holds", "fails": "trend FAILS",
@@ -286,7 +292,7 @@ def markdown_table(rows: list[dict]) -> str:
                                                                          else " (outside 25 %)")
             se = f" ± {r['stderr']:.2g}" if r.get("stderr") is not None else ""
             n = f" ({r['starts']} starts)" if "starts" in r else ""
-            value = f"{r['drilljax']:.3g}{se} {r['unit']}{n}"
+            value = f"{_three_figures(r['drilljax'])}{se} {r['unit']}{n}"
             lines.append(f"| {r['claim']} | {r['paper']} {r['unit']} | {value} | {dev} |")
     return "\n".join(lines) + "\n"
 

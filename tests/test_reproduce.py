@@ -108,7 +108,7 @@ def test_claims_on_one_value_ensembles():
     even_row = rows["DA amplitude at D, even masses (mean of random impactor starts)"]
     assert even_row["deviation"] == pytest.approx(5 / 7 - 1, abs=1e-3)
     assert even_row["stderr"] == 0.058 and even_row["starts"] == 3 and not even_row["within_25_percent"]
-    assert "| 7.0 mm | 5 ± 0.058 mm (3 starts) | -29 % (outside 25 %) |" in rp.markdown_table([even_row])
+    assert "| 7.0 mm | 5.00 ± 0.058 mm (3 starts) | -29 % (outside 25 %) |" in rp.markdown_table([even_row])
     assert rows["DA amplitude at D, mode-oriented masses (mean of random impactor starts)"]["drilljax"] == 3.25
     d = np.array([1.8, 1.7, 1.8])  # the fourth start failed with even masses
     r = rows["DA, random starts: mode-oriented masses suppress more than even (amplitude at D, even - mode)"]
