@@ -20,6 +20,7 @@ compare them only between runs saved at the same rate.
 from __future__ import annotations
 
 import jax.numpy as jnp
+import numpy as np
 
 from .assembly import collar_stations
 from .case import Case
@@ -61,9 +62,22 @@ def amplitude(case: Case, result: Result, point: str):
     return _window_peak(case, result, radius(result, point_rows(case, result, (point,))[point]))
 
 
+def whirl_growth_rate(case: Case, result: Result, point: str):
+    """Growth rate (1/s) of a named point's whirl: ``ln(a1 / a0) / window``, with ``a1`` its
+    amplitude over the final window and ``a0`` over the window before it. About 0 for a settled
+    whirl, the real part of the unstable mode for one that grows on it, NaN where the earlier
+    window holds no motion (a pinned point, or a run shorter than two windows)."""
+    r = radius(result, point_rows(case, result, (point,))[point])
+    w = case.simulation.window
+    earlier = (result.ts >= result.ts[-1] - 2 * w) & (result.ts < result.ts[-1] - w)
+    a1, a0 = _window_peak(case, result, r), jnp.max(jnp.where(earlier, r, 0.0))
+    ok = (a0 > 0) & (a1 > 0)
+    return jnp.where(ok, jnp.log(jnp.where(ok, a1 / jnp.where(ok, a0, 1.0), 1.0)) / w, jnp.nan)
+
+
 def whirl_speed(case: Case, result: Result, point: str):
     """Peak lateral speed (m/s) of a named point over the final window: ``r w`` on a circular
-    whirl of radius ``r`` at ``w`` rad/s (the paper's velocity plots, Figs 7-10)."""
+    whirl of radius ``r`` at ``w`` rad/s (the paper's velocity plots, Figs 7-9)."""
     row = point_rows(case, result, (point,))[point]
     return _window_peak(case, result, _norm(result.outputs["lateral_velocity"][:, row]))
 
@@ -159,7 +173,8 @@ def impacts(result: Result):
 
 
 def summary(case: Case, result: Result) -> dict:
-    """JSON-ready summary (host values): amplitudes (mm), whirl speeds (mm/s), the speeds of the
+    """JSON-ready summary (host values): amplitudes (mm), whirl speeds (mm/s), whirl growth rates
+    (1/s, from the window before the final one to the final one, where the run holds both), the speeds of the
     impactors at the named collar points relative to the collar (mm/s), bit speed (rpm), stick-slip, impacts,
     impact rate (1/s per impactor), contact fraction, impact speed (m/s), and whether the string is buckled
     (`Result.buckled`: its lateral motion then diverges, whatever the dampers)."""
@@ -167,10 +182,13 @@ def summary(case: Case, result: Result) -> dict:
     top = float(case.operation.rpm)
     sim = case.simulation
     rows = point_rows(case, result)
+    two_windows = float(result.ts[-1] - result.ts[0]) >= 2 * float(sim.window) - 1e-12
+    growth = {p: float(whirl_growth_rate(case, result, p)) for p in rows} if two_windows else {}
     return dict(
         amplitude_mm={p: 1e3 * float(amplitude(case, result, p)) for p in rows},
         rms_mm={p: 1e3 * float(rms_radius(case, result, p)) for p in rows},
         whirl_speed_mm_s={p: 1e3 * float(whirl_speed(case, result, p)) for p in rows},
+        whirl_growth_per_s={p: g for p, g in growth.items() if np.isfinite(g)},
         impactor_speed_mm_s={p: 1e3 * float(impactor_speed(case, result, p)) for p in impactor_stations(case)},
         bit_rpm=dict(min=lo, max=hi, mean=mean),
         stick_slip=bool(lo < sim.stick_threshold * top or hi > sim.overspeed_threshold * top),

@@ -140,8 +140,9 @@ RUNS = [
     Run("st-mu035", "da", ST_MU035, "DA Stribeck, d = 20 mm, mu_A = 0.35, random start", ensemble="st-mu035-random"),
     # The 1.2 km string has no torsional mud damping: started from rest, its bit swings at the
     # first torsional mode (3.6 rad/s) for as long as nothing damps it. Without the damper the
-    # swing does not decay; with it, it decays over a minute or two (after 20 s both swing alike,
-    # 12.8-54.2 against 11.8-56.4 rpm), so these runs last 100 s (docs/assumptions.md, "1.2 km string").
+    # swing does not decay; with it, it decays slowly (after 20 s both swing alike, 12.8-54.2
+    # against 11.8-56.4 rpm; after 100 s its half-range is 62 % of its start's). These runs were
+    # 20 s long and are 100 s since that time course was measured (docs/assumptions.md, "1.2 km string").
     Run("long-c-none", "da-long", OFF + ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, no dampers", 100.0),
     Run("long-c", "da-long", ("operation.wob=30000.0",), "1.2 km Coulomb 30 kN, dampers", 100.0),
     Run("long-s-none", "da-long", OFF + (STRIBECK[0], "operation.wob=3000.0"), "1.2 km Stribeck 3 kN, no dampers",
@@ -178,6 +179,11 @@ ENSEMBLES = [
              "DA 91 rpm Coulomb, even masses, d = 10 mm, random impactor starts", members=6, quick_members=2),
     Ensemble("da-mode-random", "da", (MODE,), "impactors.clearance", (0.01,),
              "DA 91 rpm Coulomb, mode-oriented masses, d = 10 mm, random impactor starts", members=6, quick_members=2),
+    # "suppressed up to 30 kN" (Fig. 20): the Coulomb string with the dampers over a range of WOB,
+    # 100 s like the 1.2 km runs
+    Ensemble("long-c-wob", "da-long", (), "operation.wob", (1000.0, 2000.0, 5000.0, 10000.0, 15000.0, 20000.0, 30000.0),
+             "1.2 km Coulomb with dampers, WOB 1-30 kN, random impactor starts", members=2, quick_members=2,
+             duration=100.0),
     Ensemble("st-mu035-random", "da", ST_MU035, "impactors.clearance", (0.02,),
              "DA 91 rpm Stribeck, mode-oriented, d = 20 mm, mu_A = 0.35, random impactor starts",
              members=6, quick_members=2),
@@ -259,6 +265,10 @@ def _critical(key, kind, paper):
     return lambda s: _nearest(s[key][f"{kind}_rpm"], paper)
 
 
+def _first(key, kind):
+    return lambda s: float(np.min(s[key][f"{kind}_rpm"]))
+
+
 def _collar_peak(key, paper_rpm):
     """Distance (m) below the collar's top A of the largest peak of the lateral shape strictly
     inside the collar, for the forward critical speed nearest `paper_rpm`."""
@@ -268,9 +278,24 @@ def _collar_peak(key, paper_rpm):
     return measure
 
 
-# The paper's d = 20 mm Kxy runs are "stable" with their orbit at D inside that clearance
-# (12 mm, Fig. 22); an unstable whirl leaves it within seconds (0.46 /s).
-KXY_CLEARANCE_MM = 20.0
+# A Kxy run is "unstable" if its whirl at D still grows from the window before the final one to
+# the final one (`metrics.whirl_growth_rate`) faster than a tenth of the paper's 0.46 /s, and
+# "stable" if it does not: a large but steady forced whirl is not an instability (without
+# dampers the linearly stable 4 kN/m string whirls at 53 mm).
+KXY_GROWTH_PER_S = 0.046
+
+
+def _growing(key):
+    return lambda s: s[key]["whirl_growth_per_s"]["D"] > KXY_GROWTH_PER_S
+
+
+def _no_stick_slip_at_every_value(key):
+    """Every member of ensemble `key` at every value free of stick-slip by the issue's flag:
+    bit speed over the final window within 0.1-1.5 x the top-drive speed (`top`, rpm)."""
+    def measure(s, top=34.0):
+        lo, hi = (np.asarray(s[key]["members"][f"bit_rpm_{m}"], dtype=float) for m in ("min", "max"))
+        return bool(np.all((lo >= 0.1 * top) & (hi <= 1.5 * top)))
+    return measure
 
 
 CLAIMS = [
@@ -282,7 +307,7 @@ CLAIMS = [
           _critical("rob-143-modes", "forward", 117.0), "rpm"),
     Claim("DA forward critical speed (Fig. 14)", 91.0, _critical("da-modes", "forward", 91.0), "rpm"),
     Claim("1.2 km string: first torsional critical speed (Figs 20-21)", 34.0,
-          _critical("da-long-modes", "torsional", 34.0), "rpm"),
+          _first("da-long-modes", "torsional"), "rpm"),
     Claim("DA, Kxy = 7 kN/m at 93 rpm: growth rate of the least stable mode (real part of 0.46 + 9.78j)", 0.46,
           lambda s: s["kxy-modes"]["least_stable"][0], "1/s"),
     Claim("DA, Kxy = 7 kN/m at 93 rpm: frequency of the least stable mode (imaginary part)", 9.78,
@@ -371,21 +396,23 @@ CLAIMS = [
           lambda s: not s["st-mode"]["stick_slip"], kind="trend"),
     Claim("1.2 km, Coulomb 30 kN: stick-slip without dampers", "yes", lambda s: s["long-c-none"]["stick_slip"], kind="trend"),
     Claim("1.2 km, Coulomb 30 kN: suppressed with dampers", "yes", lambda s: not s["long-c"]["stick_slip"], kind="trend"),
+    Claim("1.2 km, Coulomb: suppressed with dampers at every WOB from 1 to 30 kN (2 random impactor starts each)",
+          "yes", _no_stick_slip_at_every_value("long-c-wob"), kind="trend"),
     Claim("1.2 km, Stribeck 3 kN: suppressed with dampers", "yes", lambda s: not s["long-s"]["stick_slip"], kind="trend"),
     Claim("Kxy = 7 kN/m, no dampers: amplitude at D after 10 s", 400.0, _amp("kxy-none", "D"), "mm"),
     Claim("Kxy = 7 kN/m with dampers: amplitude at D", 12.0, _amp("kxy", "D"), "mm"),
-    Claim("Kxy = 7 kN/m Coulomb, no dampers: unstable (the orbit at D beyond 20 mm after 10 s)", "yes",
-          lambda s: s["kxy-none"]["amplitude_mm"]["D"] > KXY_CLEARANCE_MM, kind="trend"),
-    Claim("Kxy = 7 kN/m Coulomb with dampers: stable (the orbit at D inside the 20 mm clearance)", "yes",
-          lambda s: s["kxy"]["amplitude_mm"]["D"] < KXY_CLEARANCE_MM, kind="trend"),
+    Claim("Kxy = 7 kN/m Coulomb, no dampers: unstable (the whirl at D grows over 6-10 s)", "yes",
+          _growing("kxy-none"), kind="trend"),
+    Claim("Kxy = 7 kN/m Coulomb with dampers: stable (the whirl at D does not grow over 6-10 s)", "yes",
+          lambda s: not _growing("kxy")(s), kind="trend"),
     Claim("Kxy = 7 kN/m Coulomb, no dampers: stick-slip (Fig. 22, 8-10 s)", "yes",
           lambda s: s["kxy-none"]["stick_slip"], kind="trend"),
     Claim("Kxy = 7 kN/m Coulomb with dampers: stick-slip completely suppressed", "yes",
           lambda s: not s["kxy"]["stick_slip"], kind="trend"),
-    Claim("Kxy = 7 kN/m Stribeck, no dampers: unstable (the orbit at D beyond 20 mm after 10 s; Fig. 23)", "yes",
-          lambda s: s["kxy-st-none"]["amplitude_mm"]["D"] > KXY_CLEARANCE_MM, kind="trend"),
-    Claim("Kxy = 7 kN/m Stribeck with dampers: stable (the orbit at D inside the 20 mm clearance)", "yes",
-          lambda s: s["kxy-st"]["amplitude_mm"]["D"] < KXY_CLEARANCE_MM, kind="trend"),
+    Claim("Kxy = 7 kN/m Stribeck, no dampers: unstable (the whirl at D grows over 6-10 s; Fig. 23)", "yes",
+          _growing("kxy-st-none"), kind="trend"),
+    Claim("Kxy = 7 kN/m Stribeck with dampers: stable (the whirl at D does not grow over 6-10 s)", "yes",
+          lambda s: not _growing("kxy-st")(s), kind="trend"),
 ]
 
 # Impactor figures: (file stem, title, [(run key, legend)], point); `drilljax.plots.impactor_orbits`

@@ -169,6 +169,22 @@ def test_modal_claims_read_the_linear_models():
     assert next(r for k, r in rows.items() if "growth rate" in k)["drilljax"] == 0.5
 
 
+def test_long_string_wob_claim_needs_every_member_inside_the_band():
+    """The 1.2 km 'up to 30 kN' row holds only if every start at every WOB keeps the bit within
+    0.1-1.5 x 34 rpm over the final window; the Kxy rows read the whirl's growth rate."""
+    text = "1.2 km, Coulomb: suppressed with dampers at every WOB from 1 to 30 kN (2 random impactor starts each)"
+    inside = {"members": {"bit_rpm_min": [[20.0, 21.0], [22.0, 23.0]], "bit_rpm_max": [[48.0, 47.0], [46.0, 45.0]]}}
+    rows = {r["claim"]: r for r in rp.compare({"long-c-wob": inside})}
+    assert rows[text]["agrees"]
+    one_out = {"members": {"bit_rpm_min": [[20.0, 21.0], [22.0, 3.0]], "bit_rpm_max": [[48.0, 47.0], [46.0, 45.0]]}}
+    assert not {r["claim"]: r for r in rp.compare({"long-c-wob": one_out})}[text]["agrees"]
+    kxy = {"kxy-none": {"whirl_growth_per_s": {"D": 0.55}, "stick_slip": True},
+           "kxy": {"whirl_growth_per_s": {"D": 0.01}, "stick_slip": False}}
+    rows = {r["claim"]: r for r in rp.compare(kxy)}
+    assert rows["Kxy = 7 kN/m Coulomb, no dampers: unstable (the whirl at D grows over 6-10 s)"]["agrees"]
+    assert rows["Kxy = 7 kN/m Coulomb with dampers: stable (the whirl at D does not grow over 6-10 s)"]["agrees"]
+
+
 def test_modal_summary_of_the_rob_string():
     """`modal_summary` lists the forward critical speeds with the peak of each shape inside the
     collar: at 119 rpm it is C, 4.5 m below A (Fig. 6); the least stable root is [re, im]."""

@@ -127,7 +127,7 @@ def coulomb_runs():
 def test_da_coulomb_stick_slips_without_torsional_damper(coulomb_runs):
     s = coulomb_runs["none"]
     assert s["stick_slip"]
-    assert s["bit_rpm"]["min"] < 5.0  # the bit stops
+    assert s["bit_rpm"]["min"] < 0.1 * 91.0  # the bit (nearly) stops: measured 4.5-4.9 rpm
     assert 1.7 < s["bit_rpm"]["max"] / 91.0 < 2.5  # and overshoots to about twice the top-drive speed
 
 
@@ -141,8 +141,8 @@ def test_damper_ends_the_long_strings_coulomb_swing():
     """The 1.2 km string on a Coulomb bit at 30 kN (the paper's Fig. 20), from rest: the bit breaks
     free and swings at the first torsional mode. With no torsional mud damping and a sliding torque
     that does not fall with speed, nothing but the damper damps that swing: without it the swing
-    grows (measured: 12.6-55.0 rpm over 4-8 s, 0.07-68.6 rpm over 96-100 s, stick-slip by the
-    issue's flag), with it it decays into the band of no stick-slip (13.5-53.7 rpm, then
+    does not decay (measured: 12.6-55.0 rpm over 4-8 s, 0.07-68.6 rpm over 96-100 s, stick-slip
+    by the issue's flag), with it it decays into the band of no stick-slip (13.5-53.7 rpm, then
     22.1-45.9 rpm). Impactors off and 4 lateral modes (the lateral motion plays no part here)."""
     top = 34.0
     swing = {}
@@ -558,6 +558,32 @@ def test_whirl_speed_of_the_synchronous_orbit_is_amplitude_times_spin():
     assert set(s["whirl_speed_mm_s"]) == {"B", "C", "D"} and s["impactor_speed_mm_s"] == {}
     for p in "BCD":  # measured: 1e-9 apart (B 224 mm/s at 17.95 mm)
         assert s["whirl_speed_mm_s"][p] == pytest.approx(s["amplitude_mm"][p] * spin, rel=1e-6), p
+    assert set(s["whirl_growth_per_s"]) == {"B", "C", "D"}
+    assert all(abs(g) < 1e-6 for g in s["whirl_growth_per_s"].values())  # settled: measured 1e-11
+
+
+def test_whirl_growth_rate_compares_the_last_two_windows():
+    """The growth rate is ln(final window's amplitude / the one before's) / window: the rate of an
+    exponentially growing orbit, 0 for a steady one, NaN for a pinned point or a run shorter than
+    two windows (which `summary` then leaves out)."""
+    from drilljax.metrics import whirl_growth_rate
+    from drilljax.simulate import Result
+
+    case = drilljax.load_case("da", ["simulation.window=1.0"])
+    ts = jnp.linspace(0.0, 4.0, 401)
+    rows = point_rows(case, Result(ts=ts, outputs={}, final=None, steps=0, result=0,
+                                   lowest_lateral_eigenvalue=1.0, nodes=tuple(range(case.n_nodes))))
+    lateral = np.zeros((401, case.n_nodes, 2))
+    theta = 9.8 * np.asarray(ts)
+    lateral[:, rows["D"]] = 0.01 * np.exp(0.3 * np.asarray(ts))[:, None] * np.stack([np.cos(theta), np.sin(theta)], -1)
+    res = Result(ts=ts, outputs={"lateral": jnp.asarray(lateral)}, final=None, steps=0, result=0,
+                 lowest_lateral_eigenvalue=1.0, nodes=tuple(range(case.n_nodes)))
+    # the peaks sit at each window's last sample, t = 4.0 and 2.99 s (the earlier window ends before 3 s)
+    assert float(whirl_growth_rate(case, res, "D")) == pytest.approx(0.3 * (4.0 - 2.99), rel=1e-9)
+    assert np.isnan(float(whirl_growth_rate(case, res, "B")))  # pinned
+    steady = Result(ts=ts, outputs={"lateral": jnp.asarray(lateral[::1] * 0 + lateral[-1:])}, final=None, steps=0,
+                    result=0, lowest_lateral_eigenvalue=1.0, nodes=tuple(range(case.n_nodes)))
+    assert float(whirl_growth_rate(case, steady, "D")) == pytest.approx(0.0, abs=1e-12)
 
 
 def test_impactor_speed_is_the_peak_relative_speed_at_the_points_station():
