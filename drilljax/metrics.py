@@ -71,7 +71,8 @@ def whirl_growth_rate(case: Case, result: Result, point: str):
     w = case.simulation.window
     earlier = (result.ts >= result.ts[-1] - 2 * w) & (result.ts < result.ts[-1] - w)
     a1, a0 = _window_peak(case, result, r), jnp.max(jnp.where(earlier, r, 0.0))
-    ok = (a0 > 0) & (a1 > 0)
+    two_windows = result.ts[-1] - result.ts[0] >= 2 * w - 1e-12  # else the earlier window is cut short
+    ok = two_windows & (a0 > 0) & (a1 > 0)
     return jnp.where(ok, jnp.log(jnp.where(ok, a1 / jnp.where(ok, a0, 1.0), 1.0)) / w, jnp.nan)
 
 
@@ -182,8 +183,7 @@ def summary(case: Case, result: Result) -> dict:
     top = float(case.operation.rpm)
     sim = case.simulation
     rows = point_rows(case, result)
-    two_windows = float(result.ts[-1] - result.ts[0]) >= 2 * float(sim.window) - 1e-12
-    growth = {p: float(whirl_growth_rate(case, result, p)) for p in rows} if two_windows else {}
+    growth = {p: float(whirl_growth_rate(case, result, p)) for p in rows}
     return dict(
         amplitude_mm={p: 1e3 * float(amplitude(case, result, p)) for p in rows},
         rms_mm={p: 1e3 * float(rms_radius(case, result, p)) for p in rows},

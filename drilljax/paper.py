@@ -255,14 +255,13 @@ def _speed(key, p):
     return lambda s: s[key]["whirl_speed_mm_s"][p]
 
 
-def _nearest(values, target):
-    """The entry of `values` nearest `target`: the paper's number names which mode it means."""
-    values = np.asarray(values, dtype=float)
-    return float(values[np.argmin(np.abs(values - target))])
+def _nearest(values, target) -> int:
+    """Index of the entry of `values` nearest `target`: the paper's number names which mode it means."""
+    return int(np.argmin(np.abs(np.asarray(values, dtype=float) - target)))
 
 
 def _critical(key, kind, paper):
-    return lambda s: _nearest(s[key][f"{kind}_rpm"], paper)
+    return lambda s: float(s[key][f"{kind}_rpm"][_nearest(s[key][f"{kind}_rpm"], paper)])
 
 
 def _first(key, kind):
@@ -272,10 +271,7 @@ def _first(key, kind):
 def _collar_peak(key, paper_rpm):
     """Distance (m) below the collar's top A of the largest peak of the lateral shape strictly
     inside the collar, for the forward critical speed nearest `paper_rpm`."""
-    def measure(s):
-        fw = np.asarray(s[key]["forward_rpm"], dtype=float)
-        return s[key]["forward_collar_peak_m"][int(np.argmin(np.abs(fw - paper_rpm)))]
-    return measure
+    return lambda s: s[key]["forward_collar_peak_m"][_nearest(s[key]["forward_rpm"], paper_rpm)]
 
 
 # A Kxy run is "unstable" if its whirl at D still grows from the window before the final one to

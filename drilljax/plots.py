@@ -113,15 +113,14 @@ def impactor_orbits(runs: list[tuple], point: str, title: str, path) -> None:
     relative to its housing, with the clearance circle, its collision state (1 in contact,
     0 not) and its y velocity relative to the collar over the final window, like the paper's
     Figs 12-13."""
-    from .assembly import collar_stations
-    from .metrics import window_mask
+    from .metrics import impactor_stations, window_mask
 
     fig, ax = plt.subplots(3, len(runs), figsize=(4 * len(runs), 9.5), squeeze=False)
     for j, (case, res, label) in enumerate(runs):
-        stations = collar_stations(case).tolist()
-        if case.node(point) not in stations:
+        stations = impactor_stations(case, (point,))
+        if point not in stations:
             raise ValueError(f"no impactor at point {point} (node {case.node(point)})")
-        i = stations.index(case.node(point))
+        i = stations[point]
         t = np.asarray(res.ts)
         w = np.asarray(window_mask(case, res))
         rel = np.asarray(res.outputs["impactor_rel"])[w, i] * 1e3

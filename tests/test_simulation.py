@@ -581,6 +581,9 @@ def test_whirl_growth_rate_compares_the_last_two_windows():
     # the peaks sit at each window's last sample, t = 4.0 and 2.99 s (the earlier window ends before 3 s)
     assert float(whirl_growth_rate(case, res, "D")) == pytest.approx(0.3 * (4.0 - 2.99), rel=1e-9)
     assert np.isnan(float(whirl_growth_rate(case, res, "B")))  # pinned
+    short = Result(ts=ts[:151], outputs={"lateral": jnp.asarray(lateral[:151])}, final=None, steps=0, result=0,
+                   lowest_lateral_eigenvalue=1.0, nodes=tuple(range(case.n_nodes)))
+    assert np.isnan(float(whirl_growth_rate(case, short, "D")))  # 1.5 s: the earlier window is cut short
     steady = Result(ts=ts, outputs={"lateral": jnp.asarray(lateral[::1] * 0 + lateral[-1:])}, final=None, steps=0,
                     result=0, lowest_lateral_eigenvalue=1.0, nodes=tuple(range(case.n_nodes)))
     assert float(whirl_growth_rate(case, steady, "D")) == pytest.approx(0.0, abs=1e-12)
