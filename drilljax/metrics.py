@@ -115,6 +115,14 @@ def bit_speed_stats(case: Case, result: Result):
             jnp.sum(jnp.where(m, w, 0.0)) / jnp.sum(m))
 
 
+def stick_slip_flag(case: Case, lo, hi):
+    """Whether a bit speed range ``lo..hi`` (rad/s) over the final window is stick-slip: ``lo`` below
+    ``simulation.stick_threshold`` times the top-drive speed or ``hi`` above
+    ``simulation.overspeed_threshold`` times it (a jax bool; False for NaN speeds)."""
+    sim = case.simulation
+    return (lo < sim.stick_threshold * case.spin) | (hi > sim.overspeed_threshold * case.spin)
+
+
 def _onsets(c):
     """``(t - 1, ni)``: True where the sampled contact state turns from 0 to 1."""
     return (c[1:] > 0.5) & (c[:-1] < 0.5)
@@ -179,9 +187,8 @@ def summary(case: Case, result: Result) -> dict:
     impactors at the named collar points relative to the collar (mm/s), bit speed (rpm), stick-slip, impacts,
     impact rate (1/s per impactor), contact fraction, impact speed (m/s), and whether the string is buckled
     (`Result.buckled`: its lateral motion then diverges, whatever the dampers)."""
-    lo, hi, mean = (float(x) / RPM for x in bit_speed_stats(case, result))
-    top = float(case.operation.rpm)
-    sim = case.simulation
+    stats = bit_speed_stats(case, result)
+    lo, hi, mean = (float(x) / RPM for x in stats)
     rows = point_rows(case, result)
     growth = {p: float(whirl_growth_rate(case, result, p)) for p in rows}
     return dict(
@@ -191,7 +198,7 @@ def summary(case: Case, result: Result) -> dict:
         whirl_growth_per_s={p: g for p, g in growth.items() if np.isfinite(g)},
         impactor_speed_mm_s={p: 1e3 * float(impactor_speed(case, result, p)) for p in impactor_stations(case)},
         bit_rpm=dict(min=lo, max=hi, mean=mean),
-        stick_slip=bool(lo < sim.stick_threshold * top or hi > sim.overspeed_threshold * top),
+        stick_slip=bool(stick_slip_flag(case, *stats[:2])),
         impacts=int(impacts(result)),
         impact_rate=float(impact_rate(case, result)),
         contact_fraction=float(contact_fraction(case, result)),

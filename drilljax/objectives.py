@@ -37,6 +37,7 @@ from .metrics import (
     impact_speed,
     point_rows,
     rms_radius,
+    stick_slip_flag,
     window_mask,
 )
 from .simulate import Result, simulate
@@ -102,15 +103,17 @@ def objective(name: str, point: str = "D") -> Objective:
 
 def metric_arrays(case: Case, result: Result) -> dict:
     """Every metric of a run as jax scalars (SI units): whirl peak and RMS at B, C, D,
-    bit speed min/max/mean (rad/s), stick-slip severity, peak contact force, impact rate,
-    contact fraction, impact speed, steps, result code, and whether the string is buckled (`Result.buckled`)."""
+    bit speed min/max/mean (rad/s), stick-slip severity and flag (`metrics.stick_slip_flag`,
+    1.0 or 0.0), peak contact force, impact rate, contact fraction, impact speed, steps,
+    result code, and whether the string is buckled (`Result.buckled`)."""
     out = {}
     for p in point_rows(case, result, REPORTED_POINTS):
         out[f"amplitude_{p}"] = amplitude(case, result, p)
         out[f"rms_{p}"] = rms_radius(case, result, p)
     lo, hi, mean = bit_speed_stats(case, result)
     out.update(bit_speed_min=lo, bit_speed_max=hi, bit_speed_mean=mean,
-               stick_slip=_stick_slip(case, result), contact_force_peak=_contact_peak(case, result),
+               stick_slip=_stick_slip(case, result), stick_slip_flag=jnp.where(stick_slip_flag(case, lo, hi), 1.0, 0.0),
+               contact_force_peak=_contact_peak(case, result),
                impact_rate=impact_rate(case, result), contact_fraction=contact_fraction(case, result),
                impact_speed=impact_speed(case, result),
                steps=result.steps, result=result.result, buckled=result.buckled)
@@ -126,7 +129,11 @@ METRICS = {
     "bit_speed_min": ("rad/s", "lowest bit speed over the final window"),
     "bit_speed_max": ("rad/s", "highest bit speed over the final window"),
     "bit_speed_mean": ("rad/s", "mean bit speed over the final window"),
-    "stick_slip": ("1", f"stick-slip severity: {_DOCS['stick_slip'][1]} (not the yes/no flag of `drilljax simulate`)"),
+    "stick_slip": ("1", f"stick-slip severity: {_DOCS['stick_slip'][1]} (the yes/no flag is `stick_slip_flag`)"),
+    "stick_slip_flag": ("1", "the stick-slip flag of `drilljax simulate`: 1 where the bit speed over the final "
+                             "window leaves the band from simulation.stick_threshold to "
+                             "simulation.overspeed_threshold times the top-drive speed, else 0 (an ensemble's "
+                             "mean: the share of members flagged)"),
     "contact_force_peak": ("N", _DOCS["contact_force_peak"][1]),
     "impact_rate": ("1/s", "contact onsets per impactor and second over the final window"),
     "contact_fraction": ("1", "share of impactor samples in contact over the final window"),

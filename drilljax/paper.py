@@ -286,12 +286,9 @@ def _growing(key):
 
 
 def _no_stick_slip_at_every_value(key):
-    """Every member of ensemble `key` at every value free of stick-slip by the issue's flag:
-    bit speed over the final window within 0.1-1.5 x the top-drive speed (`top`, rpm)."""
-    def measure(s, top=34.0):
-        lo, hi = (np.asarray(s[key]["members"][f"bit_rpm_{m}"], dtype=float) for m in ("min", "max"))
-        return bool(np.all((lo >= 0.1 * top) & (hi <= 1.5 * top)))
-    return measure
+    """Every member of ensemble `key` at every value free of stick-slip by the stick-slip flag that
+    `drilljax simulate` prints (`drilljax.metrics.stick_slip_flag`; a failed member counts as stick-slip)."""
+    return lambda s: not np.any(s[key]["members"]["stick_slip"])
 
 
 CLAIMS = [

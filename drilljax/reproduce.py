@@ -121,7 +121,9 @@ def run_all(runs=RUNS, quick: bool = False, progress: bool = True, ensembles=ENS
 def ensemble_summary(ds) -> dict:
     """JSON-ready summary of an ensemble dataset: the axis values, the members' metrics
     per value (amplitudes and RMS in mm, bit speed min / max / mean in rpm as ``bit_rpm_*``,
-    impact rate in 1/s, contact fraction, impact speed in m/s), their means and standard errors."""
+    impact rate in 1/s, contact fraction, impact speed in m/s, and the stick-slip flag of
+    `drilljax.metrics.stick_slip_flag` as ``stick_slip``, True for a failed member), their means and
+    standard errors (not of the flag)."""
     axis = next(k for k in ds.coords if k != "ensemble")
     lengths = [v for v in ds.data_vars if v.startswith(("amplitude_", "rms_")) and not v.endswith(("_mean", "_stderr"))]
     # summary name -> (dataset variable, scale): m -> mm, rad/s -> rpm
@@ -133,6 +135,9 @@ def ensemble_summary(ds) -> dict:
                 for n, (v, scale) in fields.items()}
 
     members, mean, stderr = listed(""), listed("_mean"), listed("_stderr")
+    if "stick_slip_flag" in ds:  # a failed member (NaN) counts as stick-slip: nothing shows it is free of it
+        flag = np.asarray(ds["stick_slip_flag"].values, dtype=float)
+        members["stick_slip"] = (np.isnan(flag) | (flag > 0.5)).tolist()
     return dict(axis=axis, values=np.asarray(ds[axis].values, dtype=float).tolist(),
                 starts=int(ds.sizes["ensemble"]), n_ok=np.asarray(ds["n_ok"].values).tolist(),
                 members=members, mean=mean, stderr=stderr)

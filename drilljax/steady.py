@@ -35,7 +35,7 @@ import optimistix as optx
 
 from .case import Case
 from .dynamics import State, VectorField, build_vector_field, initial_state
-from .metrics import REPORTED_POINTS
+from .metrics import REPORTED_POINTS, stick_slip_flag
 
 SPIN_RELAXATION = 1e-3  # 1/s
 
@@ -246,6 +246,7 @@ def steady_metrics(case: Case, key=None) -> dict:
     normal = f.contact["normal_force"]
     out.update(bit_speed_min=f.bit_speed, bit_speed_max=f.bit_speed, bit_speed_mean=f.bit_speed,
                stick_slip=jnp.abs(f.bit_speed - vf.spin) / vf.spin,
+               stick_slip_flag=jnp.where(stick_slip_flag(case, f.bit_speed, f.bit_speed), 1.0, 0.0),
                contact_force_peak=jnp.max(normal, initial=0.0),
                impact_rate=jnp.zeros(()),  # a fixed point holds each contact for good
                impact_speed=jnp.zeros(()),

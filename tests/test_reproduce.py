@@ -170,13 +170,13 @@ def test_modal_claims_read_the_linear_models():
 
 
 def test_long_string_wob_claim_needs_every_member_inside_the_band():
-    """The 1.2 km 'up to 30 kN' row holds only if every start at every WOB keeps the bit within
-    0.1-1.5 x 34 rpm over the final window; the Kxy rows read the whirl's growth rate."""
+    """The 1.2 km 'up to 30 kN' row holds only if no start at any WOB is flagged as stick-slip over
+    the final window; the Kxy rows read the whirl's growth rate."""
     text = "1.2 km, Coulomb: suppressed with dampers at every WOB from 1 to 30 kN (2 random impactor starts each)"
-    inside = {"members": {"bit_rpm_min": [[20.0, 21.0], [22.0, 23.0]], "bit_rpm_max": [[48.0, 47.0], [46.0, 45.0]]}}
+    inside = {"members": {"stick_slip": [[False, False], [False, False]]}}
     rows = {r["claim"]: r for r in rp.compare({"long-c-wob": inside})}
-    assert rows[text]["agrees"]
-    one_out = {"members": {"bit_rpm_min": [[20.0, 21.0], [22.0, 3.0]], "bit_rpm_max": [[48.0, 47.0], [46.0, 45.0]]}}
+    assert rows[text]["agrees"] and rows[text]["drilljax"] == "yes"
+    one_out = {"members": {"stick_slip": [[False, False], [False, True]]}}
     assert not {r["claim"]: r for r in rp.compare({"long-c-wob": one_out})}[text]["agrees"]
     kxy = {"kxy-none": {"whirl_growth_per_s": {"D": 0.55}, "stick_slip": True},
            "kxy": {"whirl_growth_per_s": {"D": 0.01}, "stick_slip": False}}
@@ -221,10 +221,17 @@ def test_ensemble_summary_from_a_sweep_dataset():
     m["impact_speed"] = rng.uniform(0.0, 0.5, 6)
     m["steps"] = np.full(6, 1000)
     m["result"] = np.zeros(6, dtype=int)
+    m["stick_slip_flag"] = np.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+    m["result"][4] = 1  # a failed solve: its flag (NaN in the dataset) does not show it is free of stick-slip
     ds = _dataset([axis], 3, m, {})
     s = rp.ensemble_summary(ds)
     assert s["axis"] == "impactors.clearance" and s["values"] == [0.01, 0.02] and s["starts"] == 3
-    assert s["n_ok"] == [3, 3]
+    assert s["n_ok"] == [3, 2]
+    assert s["members"]["stick_slip"] == [[False, True, False], [False, True, False]]
+    assert "stick_slip" not in s["mean"] and np.isnan(ds["stick_slip_flag"].values[1, 1])
+    np.testing.assert_allclose(ds["stick_slip_flag_mean"].values, [1 / 3, 0.0])  # the share of members flagged
+    m["result"][4] = 0
+    s = rp.ensemble_summary(_dataset([axis], 3, m, {}))
     np.testing.assert_allclose(s["members"]["amplitude_C"], 1e3 * m["amplitude_C"].reshape(2, 3))
     np.testing.assert_allclose(s["members"]["contact_fraction"], m["contact_fraction"].reshape(2, 3))
     np.testing.assert_allclose(s["members"]["impact_rate"], m["impact_rate"].reshape(2, 3))

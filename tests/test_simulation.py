@@ -11,7 +11,7 @@ import pytest
 import drilljax
 from drilljax.casefile import build, load_case_dict
 from drilljax.dynamics import build_vector_field, initial_state
-from drilljax.metrics import RPM, amplitude, point_rows, summary
+from drilljax.metrics import RPM, amplitude, point_rows, stick_slip_flag, summary
 from drilljax.simulate import check, simulate, solve
 
 CONSERVATIVE = [
@@ -135,6 +135,19 @@ def test_torsional_damper_removes_stick_slip(coulomb_runs):
     s = coulomb_runs["damper"]
     assert not s["stick_slip"]
     assert s["bit_rpm"]["min"] > 0.5 * 91.0
+
+
+def test_stick_slip_flag_reads_the_cases_band():
+    """The flag of `drilljax simulate` and of sweeps: bit speed below `stick_threshold` or above
+    `overspeed_threshold` times the top-drive speed, with the case's own values; NaN is not flagged."""
+    case = drilljax.load_case("da")  # 0.1 and 1.5 x 91 rpm
+    top = float(case.spin)
+    flag = lambda c, lo, hi: bool(stick_slip_flag(c, lo * top, hi * top))  # noqa: E731
+    assert not flag(case, 0.11, 1.49)
+    assert flag(case, 0.09, 1.0) and flag(case, 0.5, 1.51)
+    wide = drilljax.load_case("da", ["simulation.stick_threshold=0.05", "simulation.overspeed_threshold=2.0"])
+    assert not flag(wide, 0.09, 1.9) and flag(wide, 0.04, 1.0) and flag(wide, 0.5, 2.1)
+    assert not flag(case, float("nan"), float("nan"))
 
 
 def test_damper_ends_the_long_strings_coulomb_swing():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import drilljax as dj
-from drilljax import metrics
+from drilljax import metrics, objectives
 from drilljax.design import Design, apply
 from drilljax.dynamics import build_vector_field
 from drilljax.ensemble import random_initial_state
@@ -47,10 +47,13 @@ def test_stable_fixed_point_is_where_a_long_transient_goes(riding, metrics_fn):
     assert bool(m["ok"]) and bool(m["stable"])
     assert float(m["max_real_eig"]) < 0
     assert float(m["contact_force_peak"]) > 10.0  # the impactors press on the wall
+    assert float(m["stick_slip_flag"]) == 0.0  # the bit turns steadily with the top drive
     case = dj.load_case("da", RIDING + ["simulation.start='rotating'", "simulation.duration=8.0",
                                         "simulation.window=1.0"])
     r = jax.jit(simulate)(case)
     assert bool(r.ok)
+    # a steady sweep stores the transient's metrics (all but `buckled`, which a fixed point reports as `stable`)
+    assert set(objectives.metric_arrays(case, r)) - {"buckled"} <= set(m)
     for p in ("D",):
         transient = float(metrics.amplitude(case, r, p))
         assert transient == pytest.approx(float(m[f"amplitude_{p}"]), rel=0.01)

@@ -85,6 +85,12 @@ def test_dataset_layout(reference, case):
     for name, v in ds.data_vars.items():  # every stored metric says what it is
         assert name in ("status", "ok", "n_ok") or v.attrs.get("long_name"), name
     assert ds["amplitude_D"].attrs["long_name"].endswith("(D)") and "RMS" in ds["stick_slip"].attrs["long_name"]
+    flag, sim = ds["stick_slip_flag"].values, case.simulation  # the yes/no flag: 1 / 0, NaN where a run failed
+    lo, hi = ds["bit_speed_min"].values, ds["bit_speed_max"].values
+    expected = (lo < sim.stick_threshold * float(case.spin)) | (hi > sim.overspeed_threshold * float(case.spin))
+    np.testing.assert_array_equal(flag, np.where(ds["ok"].values, expected.astype(float), np.nan))
+    assert np.isnan(flag[0]).all()  # the first inertia's runs fail
+    assert (flag[1] == 1.0).all() and (lo[1] < sim.stick_threshold * float(case.spin)).all()  # 0.3 s from rest: stuck
     assert ds["amplitude_D_mean"].dims == ("torsional_damper.inertia", "impactors.clearance")
     assert ds.attrs["method"] == "transient" and ds.attrs["seed"] == 0
     assert ds.attrs["chunks_computed"] == 2 and ds.attrs["chunks_resumed"] == 0
