@@ -119,12 +119,21 @@ def damper_coupling_torque(relative_speed, damping, friction_torque, speed_width
     return damping * relative_speed + friction_torque * smooth_sign(relative_speed, speed_width)
 
 
+def top_drive(spin, spin_up, t):
+    """``(speed, acceleration, angle)`` of the top drive: the smoothstep spin-up over `spin_up` s."""
+    if spin_up <= 0 or t >= spin_up:
+        return spin, 0.0, spin * (t - 0.5 * max(spin_up, 0.0))
+    x = t / spin_up
+    return spin * x**2 * (3.0 - 2.0 * x), 6.0 * spin / spin_up * x * (1.0 - x), spin * spin_up * x**3 * (1.0 - 0.5 * x)
+
+
 # --- the vector field ---------------------------------------------------------------------------
 
 _SCALARS = ("spin", "clearance", "k_contact", "alpha", "friction", "r_impactor", "r_housing",
             "damper_inertia", "damper_damping", "damper_friction_torque", "bit_static", "bit_ratio",
-            "bit_lambda", "unbalance_me", "gap_width", "sliding_width", "angular_width", "coulomb_decay")
-_MODAL = ("f0_per_spin", "stiffness_op", "rate_ops")
+            "bit_lambda", "unbalance_me", "gap_width", "sliding_width", "angular_width", "coulomb_decay",
+            "spin_up")
+_MODAL = ("f0_per_spin", "stiffness_op", "rate_ops", "rigid_tor")
 
 
 @dataclass
@@ -167,7 +176,8 @@ class NumpyVectorField:
     def __call__(self, t, y):
         p, nl = self.p, self.n_lat
         q, qd, imp_pos, imp_vel, imp_spin, damper_speed, _ = self.unpack(np.asarray(y, dtype=np.float64))
-        spin, ni = p["spin"], self.n_imp
+        ni = self.n_imp
+        spin, accel, top_angle = top_drive(p["spin"], p["spin_up"], t)
 
         # Motion at the collar stations (v, w, twist rows) and at the bit and unbalance point.
         qq = np.stack([q, qd], axis=-1)
@@ -194,7 +204,7 @@ class NumpyVectorField:
                                             p["angular_width"])
         else:
             damper = 0.0
-        angle = spin * t + pt[1, 0]
+        angle = top_angle + pt[1, 0]
         w = spin + pt[1, 1]
         unb_y, unb_z = p["unbalance_me"] * w**2 * np.cos(angle), p["unbalance_me"] * w**2 * np.sin(angle)
 
@@ -208,6 +218,8 @@ class NumpyVectorField:
         acc = (p["stiffness_op"] @ q - damping + spin * rate[n:]
                + station_loads @ p["station_op"] + point_loads @ p["point_op"])
         acc[2 * nl:] += spin * p["f0_per_spin"]
+        if accel:
+            acc[2 * nl:] -= accel * p["rigid_tor"]
 
         # Dissipated power: mud, contact damping and friction, damper coupling.
         dissipation = qd @ damping + p_contact.sum() + damper * rel_damper

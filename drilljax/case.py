@@ -9,6 +9,8 @@ metres, kilograms, seconds, newtons, pascals, radians (rpm only in `Operation`).
 
 from __future__ import annotations
 
+import dataclasses
+
 import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
@@ -67,6 +69,9 @@ class Operation(eqx.Module):
     rpm: Scalar  # rev/min, top-drive speed
     wob: Scalar  # N, weight on bit (ignored off bottom)
     condition: str = eqx.field(static=True)
+    # s, time for the top drive to reach `rpm` from rest (0: at `rpm` from t = 0). Static, like the
+    # condition: a run without a spin-up compiles to the code it always had.
+    spin_up: float = eqx.field(static=True, default=0.0)
 
 
 class Bit(eqx.Module):
@@ -233,6 +238,11 @@ def replace(case: Case, key: str, value) -> Case:
     ```
     """
     old = get(case, key)
+    *parent, name = key.split(".")
+    owner = _path_getter(".".join(parent))(case) if parent else case
+    if any(f.name == name and f.metadata.get("static") for f in dataclasses.fields(owner)):
+        raise ValueError(f"{key}: fixed when the case is built (it shapes the program), so it cannot be "
+                         "replaced in a built case; set it when loading: drilljax.load_case(name, ['KEY=VALUE'])")
     value = jnp.asarray(value, dtype=jnp.result_type(float))
     if jnp.shape(old) != jnp.shape(value):
         raise ValueError(f"{key}: expected shape {jnp.shape(old)}, got {jnp.shape(value)}")

@@ -251,6 +251,9 @@ def _check_consistency(c: dict) -> None:
     if sim["window"] * sim["save_rate"] < 1.0:
         raise CaseError(f"simulation.window: {sim['window']} s is shorter than one output interval at "
                         f"simulation.save_rate = {sim['save_rate']} Hz; the metrics need two samples in it")
+    if c["operation"]["spin_up"] > 0 and sim["start"] != "rest":
+        raise CaseError(f"operation.spin_up: a spin-up starts from rest; simulation.start is {sim['start']!r}, "
+                        "set it to 'rest' or operation.spin_up to 0")
     sup = c["supports"]
     da = c["operation"]["condition"] == "da"
     if sup["lateral_pins"] is None:
@@ -308,7 +311,8 @@ def build(c: dict) -> Case:
                             enabled=imp["enabled"], damping_along=imp["damping_along"]),
         torsional_damper=TorsionalDamper(**{k: f(v) for k, v in td.items() if k != "enabled"},
                                          enabled=td["enabled"]),
-        operation=Operation(rpm=f(op["rpm"]), wob=f(op["wob"]), condition=op["condition"]),
+        operation=Operation(rpm=f(op["rpm"]), wob=f(op["wob"]), condition=op["condition"],
+                            spin_up=float(op["spin_up"])),
         bit=Bit(static_torque=f(bit["static_torque"]), torque_per_wob=f(bit["torque_per_wob"]),
                 sliding_ratio=f(bit["sliding_ratio"]),
                 stribeck_lambda=f(bit["stribeck_lambda"]), model=bit["model"]),

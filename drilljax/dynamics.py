@@ -4,7 +4,8 @@ State (`State`): modal coordinates of the string and their rates, the planar
 motion of every impactor (absolute lateral position and velocity, absolute spin),
 the absolute speed of the torsional damper, and the energy dissipated so far.
 Lateral motion is in the fixed (inertial) frame; the twist is measured from the
-rigid rotation $\Omega t$ of the top drive, so angles stay small and precise.
+rigid rotation of the top drive ($\Omega t$, or its spin-up `top_drive`), so angles
+stay small and precise.
 
 Forces (paper Eqs 2–24): Hunt–Crossley impacts with sliding friction between each
 impactor and its collar station (`drilljax.contact`), the collar's mass
@@ -15,6 +16,8 @@ speed (`drilljax.reduced`).
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import equinox as eqx
 import jax.numpy as jnp
@@ -59,13 +62,15 @@ class Forces(eqx.Module):
     bit_torque: Array
     damper_torque: Array  # torque of the damper on the collar base
     unbalance: Array  # (2,)
+    top_speed: Array  # top-drive speed, rad/s
+    top_accel: Array  # top-drive angular acceleration, rad/s^2
 
 
 class VectorField(eqx.Module):
     """``d(State)/dt`` for one case; a pure function of its fields."""
 
     model: ReducedModel
-    spin: Float[Array, ""]  # rad/s
+    spin: Float[Array, ""]  # rad/s, the top-drive speed (once spun up)
     imp_mass: Float[Array, " ni"]
     imp_inertia: Float[Array, " ni"]
     clearance: Float[Array, ""]
@@ -99,6 +104,7 @@ class VectorField(eqx.Module):
     bit_model: str = eqx.field(static=True)
     damper_enabled: bool = eqx.field(static=True)
     damping_along: str = eqx.field(static=True, default="relative_velocity")  # contact damping direction
+    spin_up: float = eqx.field(static=True, default=0.0)  # s, `top_drive`
 
     @property
     def rows(self) -> np.ndarray:
@@ -109,6 +115,23 @@ class VectorField(eqx.Module):
     def n_imp(self) -> int:
         return int(self.imp_mass.shape[0])
 
+    def top_drive(self, t):
+        """``(angle, speed, acceleration)`` of the top drive at time `t` (rad, rad/s, rad/s^2).
+
+        With ``spin_up = T > 0`` the speed follows ``spin (3x^2 - 2x^3)``, ``x = t / T``, from rest
+        to `spin` with no jump in acceleration at either end, and then stays at `spin`; the angle
+        is its integral, ``spin T (x^3 - x^4 / 2)``, then ``spin (t - T / 2)``. With ``T = 0`` it
+        turns at `spin` from t = 0."""
+        if self.spin_up <= 0:  # static
+            return self.spin * t, self.spin, jnp.zeros(())
+        T = self.spin_up
+        x = jnp.clip(t / T, 0.0, 1.0)
+        ramp = t < T
+        speed = jnp.where(ramp, self.spin * x**2 * (3.0 - 2.0 * x), self.spin)
+        accel = jnp.where(ramp, 6.0 * self.spin / T * x * (1.0 - x), 0.0)
+        angle = jnp.where(ramp, self.spin * T * x**3 * (1.0 - 0.5 * x), self.spin * (t - 0.5 * T))
+        return angle, speed, accel
+
     def string_motion(self, y: State):
         """Lateral displacement/velocity (rows, 2) and twist/twist rate (rows,) at the model's nodes."""
         r = self.model.lat_rows.shape[0]
@@ -117,18 +140,19 @@ class VectorField(eqx.Module):
         vel = jnp.stack([s[:r, 1], s[r:2 * r, 1]], axis=-1)
         return pos, vel, s[2 * r:, 0], s[2 * r:, 1]
 
-    def station_motion(self, q, qd):
+    def station_motion(self, q, qd, top_speed=None):
         """Lateral position and velocity (ni, 2) and absolute rotation speed (ni,) of the collar
-        at each impactor station."""
+        at each impactor station, the top drive turning at `top_speed` (default `spin`)."""
         ni = self.n_imp
         st = self.station_op @ jnp.stack([q, qd], axis=-1)  # (3 ni, 2): [v; w; twist] x [motion, rate]
         pos = jnp.stack([st[:ni, 0], st[ni:2 * ni, 0]], axis=-1)
         vel = jnp.stack([st[:ni, 1], st[ni:2 * ni, 1]], axis=-1)
-        return pos, vel, self.spin + st[2 * ni:, 1]
+        return pos, vel, (self.spin if top_speed is None else top_speed) + st[2 * ni:, 1]
 
     def forces(self, t, y: State) -> Forces:
         pos, vel, _, twist_rate = self.string_motion(y)  # every node (outputs); unused by `__call__`
-        st_pos, st_vel, st_speed = self.station_motion(y.q, y.qd)
+        top_angle, top_speed, top_accel = self.top_drive(t)
+        st_pos, st_vel, st_speed = self.station_motion(y.q, y.qd, top_speed)
         pt = self.point_op[:2] @ jnp.stack([y.q, y.qd], axis=-1)  # (2, 2): [motion, rate]
         rel_pos = y.imp_pos - st_pos
         c = impact_forces(
@@ -136,7 +160,7 @@ class VectorField(eqx.Module):
             self.alpha, self.friction, self.r_impactor, self.r_housing,
             gap_width=self.gap_width, speed_width=self.sliding_width, damping_along=self.damping_along,
         )
-        bit_speed = self.spin + pt[0, 1]
+        bit_speed = top_speed + pt[0, 1]
         tob = bit_torque(self.bit_model, bit_speed, self.bit_static, self.bit_ratio, self.bit_lambda,
                          speed_width=self.angular_width, decay_speed=self.coulomb_decay)
         if self.damper_enabled:
@@ -144,10 +168,11 @@ class VectorField(eqx.Module):
                                             self.damper_friction_torque, speed_width=self.angular_width)
         else:
             damper = jnp.zeros(())
-        angle = self.spin * t + pt[1, 0]
-        w = self.spin + pt[1, 1]
+        angle = top_angle + pt[1, 0]
+        w = top_speed + pt[1, 1]
         unb = self.unbalance_me * w**2 * jnp.stack([jnp.cos(angle), jnp.sin(angle)])
-        return Forces(pos, vel, twist_rate, st_pos, st_vel, st_speed, rel_pos, c, bit_speed, tob, damper, unb)
+        return Forces(pos, vel, twist_rate, st_pos, st_vel, st_speed, rel_pos, c, bit_speed, tob, damper, unb,
+                      top_speed, top_accel)
 
     def __call__(self, t, y: State, args=None) -> State:
         return self.rates(y, self.forces(t, y))
@@ -160,9 +185,11 @@ class VectorField(eqx.Module):
         point_loads = jnp.stack([f.bit_torque + f.damper_torque, jnp.zeros(()), f.unbalance[0], f.unbalance[1]])
         rate = m.rate_ops @ y.qd  # [C qd; g-blocks qd]
         damping = rate[:n]
-        acc = (m.stiffness_op @ y.q - damping + self.spin * rate[n:]
+        acc = (m.stiffness_op @ y.q - damping + f.top_speed * rate[n:]
                + station_loads @ self.station_op + point_loads @ self.point_op)
-        acc = acc.at[2 * self.n_lat:].add(self.spin * m.f0_per_spin)
+        # mud drag of the rigid rotation, and the inertia of the string that the top drive accelerates
+        tor = f.top_speed * m.f0_per_spin
+        acc = acc.at[2 * self.n_lat:].add(tor - f.top_accel * m.rigid_tor if self.spin_up > 0 else tor)
         p_mud, p_contact, p_damper = self.dissipated_powers(y, f, damping)
         dissipation = p_mud + p_contact + p_damper
         acc_imp = f.contact["force_on_impactor"] / self.imp_mass[:, None]
@@ -215,6 +242,12 @@ class VectorField(eqx.Module):
                 + 0.4 * self.k_contact * jnp.sum(delta**2.5))
 
 
+def spun_up(vf: VectorField) -> VectorField:
+    """`vf` with the top drive at `spin` from t = 0 (no `top_drive` spin-up): the vector field
+    that steady states and periodic orbits, which are about rotation at full speed, are taken of."""
+    return dataclasses.replace(vf, spin_up=0.0)
+
+
 def build_vector_field(case: Case) -> VectorField:
     """The `VectorField` of a case: reduced model plus force-law parameters."""
     sim, sm = case.simulation, case.smoothing
@@ -233,6 +266,7 @@ def build_vector_field(case: Case) -> VectorField:
     return VectorField(
         model=model,
         spin=case.spin,
+        spin_up=case.operation.spin_up,
         imp_mass=masses,
         imp_inertia=0.5 * masses * imp.radius**2,
         clearance=imp.clearance,
@@ -270,7 +304,8 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
 
     - ``"rest"``: the whole string, bit, impactors and damper at rest while the top
       drive already turns at the spin speed (twist rate ``-spin`` at every node,
-      zero twist): the bit starts stuck, as when rotation starts on bottom.
+      zero twist): the bit starts stuck, as when rotation starts on bottom. With a
+      spin-up (`top_drive`) the top drive starts at rest too (twist rate zero).
     - ``"rotating"``: steady rotation at the spin speed, wound up by the mud drag
       and the sliding bit torque at that speed, and whirling on the linear
       steady-state orbit of the unbalance (`unbalance_orbit`), so that a run
@@ -299,7 +334,7 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
             qv = qw = dv = dw = jnp.zeros(nl)
     elif start == "rest":
         qt = jnp.zeros_like(m.lam_tor)
-        qdt = -vf.spin * m.rigid_tor  # absolute speed zero at every free node
+        qdt = -vf.top_drive(0.0)[1] * m.rigid_tor  # absolute speed zero at every free node
         body = jnp.zeros(())
         qv = qw = dv = dw = jnp.zeros(nl)
     elif start == "riding":

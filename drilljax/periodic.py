@@ -31,13 +31,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from .case import Case
-from .dynamics import State, VectorField, build_vector_field
+from .dynamics import State, VectorField, build_vector_field, spun_up
 from .simulate import SOLVERS, flat_term, simulate
 from .steady import pack, rotate, unpack
 
 
 def _solve(vf: VectorField, y0: State, T, ts=None, *, rtol: float, atol: float, max_steps: int):
-    term, y_flat, unravel = flat_term(vf, y0)
+    term, y_flat, unravel = flat_term(spun_up(vf), y0)  # an orbit of rotation at full speed
     fn = lambda t, y, args: unravel(y)  # noqa: E731
     saveat = diffrax.SaveAt(ts=ts, fn=fn) if ts is not None else diffrax.SaveAt(t1=True, fn=fn)
     return diffrax.diffeqsolve(
@@ -66,7 +66,7 @@ class Shooting(eqx.Module):
         sol = _solve(vf, y0, T, rtol=self.rtol, atol=self.atol, max_steps=self.max_steps)
         yT = jax.tree.map(lambda a: a[-1], sol.ys)
         mismatch = pack(yT) - pack(rotate(vf, y0, vf.spin * T))
-        phase = vf.forces(0.0, y0).bit_speed - vf.spin
+        phase = spun_up(vf).forces(0.0, y0).bit_speed - vf.spin
         return jnp.concatenate([mismatch, phase[None]])
 
 
@@ -161,7 +161,7 @@ def bit_speed_range(vf: VectorField, orbit_state: State, period, n: int = 400, s
     """``(max - min)`` bit speed over the orbit / top-drive speed (a smooth-max would be
     smoother; the sampled max is differentiable almost everywhere)."""
     _, ys = orbit_samples(vf, orbit_state, period, n, settings)
-    w = jax.vmap(lambda y: vf.forces(0.0, y).bit_speed)(ys)
+    w = jax.vmap(lambda y: spun_up(vf).forces(0.0, y).bit_speed)(ys)
     return (jnp.max(w) - jnp.min(w)) / vf.spin
 
 

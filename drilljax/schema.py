@@ -44,6 +44,9 @@ SCHEMA: dict = {
                          "rob", choices=("rob", "da")),
         "rpm": Key("float", "rev/min", "Top-drive speed (prescribed at the top node O).", 60.0, "nonnegative"),
         "wob": Key("float", "N", "Weight on bit: compressive reaction at the bit (only in `da`).", 0.0, "nonnegative"),
+        "spin_up": Key("float", "s", "Time over which the top drive accelerates from rest to `rpm`, its speed "
+                       "following the smoothstep 3x^2 - 2x^3 of x = t / spin_up (needs `simulation.start = "
+                       "'rest'`). 0: it turns at `rpm` from t = 0.", 0.0, "nonnegative"),
     },
     "sections": SECTION,  # a table of named sections, top to bottom
     "points": {  # a table of named points, each {section, offset}

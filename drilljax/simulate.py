@@ -67,7 +67,7 @@ def observe(vf: VectorField, t, y: State) -> dict:
     rel_vel = y.imp_vel - f.station_vel
     return dict(
         lateral=f.lateral, lateral_velocity=f.lateral_velocity, bit_speed=f.bit_speed,
-        impactor_rel_velocity=rel_vel, collar_speed=vf.spin + f.twist_rate[vf.unbalance_row],
+        impactor_rel_velocity=rel_vel, collar_speed=f.top_speed + f.twist_rate[vf.unbalance_row],
         damper_speed=y.damper_speed, impactor_rel=f.rel_pos,
         contact=vf.contact_state(f), contact_force=f.contact["normal_force"],
         dissipated=y.dissipated, energy=vf.energy(y, f),

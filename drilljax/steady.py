@@ -34,7 +34,7 @@ import jax.numpy as jnp
 import optimistix as optx
 
 from .case import Case
-from .dynamics import State, VectorField, build_vector_field, initial_state
+from .dynamics import State, VectorField, build_vector_field, initial_state, spun_up
 from .metrics import REPORTED_POINTS, stick_slip_flag
 
 SPIN_RELAXATION = 1e-3  # 1/s
@@ -81,7 +81,9 @@ def unpack(vf: VectorField, x) -> State:
 
 def residual(x, vf: VectorField):
     """``r(y) = f(0, y) - spin J y`` over the packed state (dissipated energy left out),
-    with the neutral coordinates relaxed (see the module docstring)."""
+    with the neutral coordinates relaxed (see the module docstring). A spin-up of the top
+    drive is ignored: the fixed point is that of rotation at full speed."""
+    vf = spun_up(vf)
     y = unpack(vf, x)
     dy = vf(0.0, y)
     turn = turn_rate(vf, y)
@@ -234,7 +236,7 @@ def steady_metrics(case: Case, key=None) -> dict:
     ``max_real_eig`` and ``residual``. `key` is accepted for a uniform sweep
     interface and ignored (the fixed point does not depend on the start)."""
     del key
-    vf = build_vector_field(case)
+    vf = spun_up(build_vector_field(case))
     fp = solve_fixed_point(vf)
     pos = fp.lateral(vf)
     rows = {n: i for i, n in enumerate(fp.nodes)}

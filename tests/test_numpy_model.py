@@ -51,8 +51,8 @@ def random_state(vf, rng, *, bit_speed=None, penetrations=PENETRATIONS):
 
 
 @pytest.fixture(scope="module", params=[(), ("bit.model='stribeck'",), ("torsional_damper.enabled=false",),
-                                        ("impactors.damping_along='normal'",)],
-                ids=["coulomb", "stribeck", "no-damper", "normal-damping"])
+                                        ("impactors.damping_along='normal'",), ("operation.spin_up=12.0",)],
+                ids=["coulomb", "stribeck", "no-damper", "normal-damping", "spin-up"])  # spin-up: t < 10 s ramps
 def fields(request):
     vf = build_vector_field(drilljax.load_case("da", list(request.param)))
     term, _, _ = flat_term(vf, initial_state(vf, "rest"))  # the right-hand side `simulate` integrates
