@@ -19,6 +19,7 @@ EVEN = "impactors.masses=[31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8]"
 HALF = "impactors.masses=[15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9, 15.9]"
 MODE = "impactors.masses=[15.9, 15.9, 31.8, 47.7, 63.6, 47.7, 31.8, 15.9, 15.9]"
 OFF = ("impactors.enabled=false", "torsional_damper.enabled=false")
+SPIN_UP = "operation.spin_up=10.0"  # s: the top drive accelerated from rest (docs/assumptions.md, "1.2 km string")
 STRIBECK = ("bit.model='stribeck'", "bit.static_torque=200.0")
 ST_D20 = (MODE, *STRIBECK, "impactors.clearance=0.02")  # the Stribeck runs with dampers (Figs 17, 19)
 ST_MU035 = (*ST_D20, "torsional_damper.friction=0.35")
@@ -184,6 +185,12 @@ ENSEMBLES = [
     Ensemble("long-c-wob", "da-long", (), "operation.wob", (1000.0, 2000.0, 5000.0, 10000.0, 15000.0, 20000.0, 30000.0),
              "1.2 km Coulomb with dampers, WOB 1-30 kN, random impactor starts", members=2, quick_members=2,
              duration=100.0),
+    # The same with the top drive spun up over 10 s instead of turning at 34 rpm from t = 0: the
+    # paper's "the speed oscillation will increase as WOB increases" holds after a spin-up and not
+    # after the sudden start (docs/assumptions.md, "1.2 km string")
+    Ensemble("long-c-up-wob", "da-long", (SPIN_UP,), "operation.wob", (1000.0, 10000.0, 30000.0),
+             "1.2 km Coulomb with dampers, top drive spun up over 10 s, WOB 1 / 10 / 30 kN, random impactor starts",
+             members=2, quick_members=2, duration=100.0),
     Ensemble("st-mu035-random", "da", ST_MU035, "impactors.clearance", (0.02,),
              "DA 91 rpm Stribeck, mode-oriented, d = 20 mm, mu_A = 0.35, random impactor starts",
              members=6, quick_members=2),
@@ -283,6 +290,15 @@ KXY_GROWTH_PER_S = 0.046
 
 def _growing(key):
     return lambda s: s[key]["whirl_growth_per_s"]["D"] > KXY_GROWTH_PER_S
+
+
+def _swing_grows(key):
+    """Whether the bit speed's swing over the final window (max - min, mean over the starts) is
+    larger at the last value of ensemble `key` than at its first (the WOB trend of the 1.2 km runs)."""
+    def measure(s):
+        hi, lo = (np.asarray(s[key]["mean"][f"bit_rpm_{m}"], dtype=float) for m in ("max", "min"))
+        return bool(hi[-1] - lo[-1] > hi[0] - lo[0])
+    return measure
 
 
 def _no_stick_slip_at_every_value(key):
@@ -391,6 +407,13 @@ CLAIMS = [
     Claim("1.2 km, Coulomb 30 kN: suppressed with dampers", "yes", lambda s: not s["long-c"]["stick_slip"], kind="trend"),
     Claim("1.2 km, Coulomb: suppressed with dampers at every WOB from 1 to 30 kN (2 random impactor starts each)",
           "yes", _no_stick_slip_at_every_value("long-c-wob"), kind="trend"),
+    # "The speed oscillation will increase as WOB increases so the parametric study starts at zero WOB"
+    Claim("1.2 km, Coulomb with dampers: the bit's speed oscillation is wider at 30 kN than at 1 kN "
+          "(top drive at 34 rpm from t = 0)", "yes", _swing_grows("long-c-wob"), kind="trend"),
+    Claim("1.2 km, Coulomb with dampers, top drive spun up over 10 s: the speed oscillation is wider at 30 kN "
+          "than at 1 kN", "yes", _swing_grows("long-c-up-wob"), kind="trend"),
+    Claim("1.2 km, Coulomb, top drive spun up over 10 s: suppressed with dampers at 1, 10 and 30 kN "
+          "(2 random impactor starts each)", "yes", _no_stick_slip_at_every_value("long-c-up-wob"), kind="trend"),
     Claim("1.2 km, Stribeck 3 kN: suppressed with dampers", "yes", lambda s: not s["long-s"]["stick_slip"], kind="trend"),
     Claim("Kxy = 7 kN/m, no dampers: amplitude at D after 10 s", 400.0, _amp("kxy-none", "D"), "mm"),
     Claim("Kxy = 7 kN/m with dampers: amplitude at D", 12.0, _amp("kxy", "D"), "mm"),

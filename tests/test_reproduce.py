@@ -178,6 +178,11 @@ def test_long_string_wob_claim_needs_every_member_inside_the_band():
     assert rows[text]["agrees"] and rows[text]["drilljax"] == "yes"
     one_out = {"members": {"stick_slip": [[False, False], [False, True]]}}
     assert not {r["claim"]: r for r in rp.compare({"long-c-wob": one_out})}[text]["agrees"]
+    # the WOB trend compares the mean swing (max - min) at the last WOB with that at the first
+    grows = next(c for c in CLAIMS if "spun up" in c.text and "wider" in c.text)
+    wider = {"long-c-up-wob": {"mean": {"bit_rpm_min": [33.0, 31.0, 26.0], "bit_rpm_max": [35.0, 37.0, 42.0]}}}
+    narrower = {"long-c-up-wob": {"mean": {"bit_rpm_min": [20.0, 22.0, 27.0], "bit_rpm_max": [48.0, 46.0, 40.0]}}}
+    assert grows.measure(wider) is True and grows.measure(narrower) is False
     kxy = {"kxy-none": {"whirl_growth_per_s": {"D": 0.55}, "stick_slip": True},
            "kxy": {"whirl_growth_per_s": {"D": 0.01}, "stick_slip": False}}
     rows = {r["claim"]: r for r in rp.compare(kxy)}
