@@ -133,7 +133,7 @@ _SCALARS = ("spin", "clearance", "k_contact", "alpha", "friction", "r_impactor",
             "damper_inertia", "damper_damping", "damper_friction_torque", "bit_static", "bit_ratio",
             "bit_lambda", "unbalance_me", "gap_width", "sliding_width", "angular_width", "coulomb_decay",
             "spin_up")
-_MODAL = ("f0_per_spin", "stiffness_op", "rate_ops", "rigid_tor")
+_MODAL = ("f0_per_spin", "stiffness_op", "rate_ops", "inertia_per_accel")
 
 
 @dataclass
@@ -219,7 +219,7 @@ class NumpyVectorField:
                + station_loads @ p["station_op"] + point_loads @ p["point_op"])
         acc[2 * nl:] += spin * p["f0_per_spin"]
         if accel:
-            acc[2 * nl:] -= accel * p["rigid_tor"]
+            acc[2 * nl:] -= accel * p["inertia_per_accel"]
 
         # Dissipated power: mud, contact damping and friction, damper coupling.
         dissipation = qd @ damping + p_contact.sum() + damper * rel_damper

@@ -11,7 +11,8 @@ energy each mechanism dissipates (`VectorField.dissipated_powers`):
 It returns their mean powers over the run, the mean of their sum as the state's own
 ``dissipated`` energy records it (``total``, a check on the split), and the change of
 mechanical energy (`VectorField.energy`). It saves the final state only; run it over a short
-span from a settled state (``y0=result.final``).
+span from a settled state (``y0=result.final, t0=float(result.ts[-1])``: the clock carries on,
+so the unbalance keeps its phase and a spin-up is not replayed).
 """
 
 from __future__ import annotations
@@ -27,9 +28,11 @@ from .simulate import flat_term, integrate
 MECHANISMS = ("mud", "contact", "damper")
 
 
-def dissipation_audit(case: Case, duration: float | None = None, *, y0: State | None = None) -> dict:
+def dissipation_audit(case: Case, duration: float | None = None, *, y0: State | None = None,
+                      t0: float = 0.0) -> dict:
     """Mean dissipated power (W) per mechanism (`MECHANISMS`) over `duration` s (default:
-    the case's) from `y0` (default: the case's start), as jax scalars; also ``total`` (W,
+    the case's) from `y0` at time `t0` (default: the case's start at 0; to audit after a run,
+    ``y0=result.final, t0=float(result.ts[-1])``), as jax scalars; also ``total`` (W,
     from the state's ``dissipated`` energy), ``energy_change`` (J), ``final`` (the `State`
     at the end), ``steps`` and ``result`` (the diffrax result code, 0 for success).
     A pure function of the case: it works under `jax.jit` and `jax.vmap`."""
@@ -44,7 +47,7 @@ def dissipation_audit(case: Case, duration: float | None = None, *, y0: State | 
         return vf.rates(y, f), jnp.stack(vf.dissipated_powers(y, f))
 
     term, z0, unravel = flat_term(rhs, (y0, jnp.zeros(len(MECHANISMS))))
-    sol = integrate(term, z0, 0.0, t1, diffrax.SaveAt(t1=True), rtol=sim.rtol, atol=sim.atol,
+    sol = integrate(term, z0, t0, t0 + t1, diffrax.SaveAt(t1=True), rtol=sim.rtol, atol=sim.atol,
                     max_steps=sim.max_steps, solver=sim.solver)
     y1, energies = unravel(sol.ys[0])
     out = {name: energies[i] / t1 for i, name in enumerate(MECHANISMS)}

@@ -189,7 +189,7 @@ class VectorField(eqx.Module):
                + station_loads @ self.station_op + point_loads @ self.point_op)
         # mud drag of the rigid rotation, and the inertia of the string that the top drive accelerates
         tor = f.top_speed * m.f0_per_spin
-        acc = acc.at[2 * self.n_lat:].add(tor - f.top_accel * m.rigid_tor if self.spin_up > 0 else tor)
+        acc = acc.at[2 * self.n_lat:].add(tor - f.top_accel * m.inertia_per_accel if self.spin_up > 0 else tor)
         p_mud, p_contact, p_damper = self.dissipated_powers(y, f, damping)
         dissipation = p_mud + p_contact + p_damper
         acc_imp = f.contact["force_on_impactor"] / self.imp_mass[:, None]
@@ -231,7 +231,9 @@ class VectorField(eqx.Module):
         between impactor and collar while the string turns, by the spin times the friction
         couple ``tangential (R2 - R1)``: the twist is measured from the rigid rotation but the
         lateral motion is not, so the part of the contact's moment that turns the impactors'
-        orbit does not appear in this energy."""
+        orbit does not appear in this energy. During a spin-up (`top_drive`) the string's
+        motion is counted relative to the accelerating top drive and the rest relative to the
+        full spin, and the top drive's work is not counted: the balance closes only after it."""
         lam = jnp.concatenate([self.model.lam_lat, self.model.lam_lat, self.model.lam_tor])
         f = self.forces(0.0, y) if f is None else f
         delta = f.contact["penetration"]

@@ -133,7 +133,7 @@ METRICS = {
     "stick_slip_flag": ("1", "the stick-slip flag of `drilljax simulate`: 1 where the bit speed over the final "
                              "window leaves the band from simulation.stick_threshold to "
                              "simulation.overspeed_threshold times the top-drive speed, else 0 (an ensemble's "
-                             "mean: the share of members flagged)"),
+                             "mean: the share flagged of the members that succeeded)"),
     "contact_force_peak": ("N", _DOCS["contact_force_peak"][1]),
     "impact_rate": ("1/s", "contact onsets per impactor and second over the final window"),
     "contact_fraction": ("1", "share of impactor samples in contact over the final window"),

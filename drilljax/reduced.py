@@ -49,6 +49,9 @@ class ReducedModel(eqx.Module):
     kc: Float[Array, "nl nl"]
     f0_per_spin: Float[Array, " nt"]  # modal drag per rad/s of rigid rotation
     rigid_tor: Float[Array, " nt"]  # modal coordinates of a unit rigid rotation of the free nodes
+    # modal inertial load per rad/s^2 of top-drive acceleration: the full mass rows, since the top
+    # node accelerates with the rest (its coupling mass to the first free node included)
+    inertia_per_accel: Float[Array, " nt"]
     lat_rows: Float[Array, "nodes nl"]  # lateral shape at each node of `nodes`
     tor_rows: Float[Array, "nodes nt"]  # twist shape at each node of `nodes`
     # The same matrices stacked for the full modal vector q = [q_v, q_w, q_t] (n = 2 nl + nt), so
@@ -91,6 +94,7 @@ def reduce(case: Case, n_lateral: int, n_torsional: int, extra_nodes=()) -> Redu
     ones = np.zeros(NODE_DOFS * case.n_nodes)
     ones[PHI::NODE_DOFS] = 1.0
     drag = -(C @ jnp.asarray(ones))[b.torsion]
+    inertia = (M @ jnp.asarray(ones))[b.torsion]
     nodes = sorted({*collar_stations(case).tolist(), case.node("B"), case.node(case.unbalance.point),
                     *[i for _, i in case.points], *extra_nodes})
     c_lat, c_tor = X.T @ _sub(C, b.v) @ X, Y.T @ _sub(C, b.torsion) @ Y
@@ -106,6 +110,7 @@ def reduce(case: Case, n_lateral: int, n_torsional: int, extra_nodes=()) -> Redu
         kc=kc,
         f0_per_spin=Y.T @ drag,
         rigid_tor=Y.T @ _sub(M, b.torsion) @ jnp.ones(len(b.torsion)),
+        inertia_per_accel=Y.T @ inertia,
         lat_rows=lat_rows,
         tor_rows=tor_rows,
         **stacked_operators(lam_l, lam_t, c_lat, c_tor, gyro, kc, lat_rows, tor_rows),

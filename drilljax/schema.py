@@ -46,7 +46,8 @@ SCHEMA: dict = {
         "wob": Key("float", "N", "Weight on bit: compressive reaction at the bit (only in `da`).", 0.0, "nonnegative"),
         "spin_up": Key("float", "s", "Time over which the top drive accelerates from rest to `rpm`, its speed "
                        "following the smoothstep 3x^2 - 2x^3 of x = t / spin_up (needs `simulation.start = "
-                       "'rest'`). 0: it turns at `rpm` from t = 0.", 0.0, "nonnegative"),
+                       "'rest'`). 0: it turns at `rpm` from t = 0. Metrics compare the bit with `rpm`: let the "
+                       "final window start after the spin-up.", 0.0, "nonnegative"),
     },
     "sections": SECTION,  # a table of named sections, top to bottom
     "points": {  # a table of named points, each {section, offset}
@@ -110,7 +111,7 @@ SCHEMA: dict = {
         "max_steps": Key("int", "-", "Step budget; a solve that exhausts it fails with a result code.", 2_000_000, "positive"),
         "solver": Key("choice", "-", "Runge-Kutta scheme (diffrax).", "tsit5", choices=("tsit5", "dopri5", "dopri8", "bosh3")),
         "start": Key("choice", "-", "`rest`: the string and bit start at rest while the top drive turns at "
-                      "`operation.rpm` (spud-in; the bit starts stuck). `rotating`: steady rotation at that "
+                      "`operation.rpm` (spud-in; the bit starts stuck), or with `operation.spin_up` at rest too. `rotating`: steady rotation at that "
                       "speed, wound up by the mean mud drag and sliding bit torque, whirling on the linear "
                       "unbalance orbit, each impactor in the middle of its cup and moving with it. `straight`: "
                       "that rotation with the string straight and still laterally, so that the whirl builds "

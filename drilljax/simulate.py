@@ -123,21 +123,25 @@ def time_grid(case: Case, duration: float | None = None, window_only: bool = Fal
     return ts
 
 
-def simulate(case: Case, duration: float | None = None, *, y0: State | None = None,
+def simulate(case: Case, duration: float | None = None, *, y0: State | None = None, t0: float = 0.0,
              progress: bool = False, adjoint=None, window_only: bool = False) -> Result:
     """Simulate a case from rest (or from `y0`) for `duration` s (default: the case's).
+
+    `y0` is the state at time `t0` (default 0: a start). To continue a run, pass
+    ``y0=result.final, t0=float(result.ts[-1])``: the clock then carries on, so the
+    unbalance keeps its phase and a spin-up (`operation.spin_up`) is not replayed.
 
     With ``window_only=True`` outputs are saved over the final window only (all the
     metrics need), which keeps batches (`jax.vmap`) and gradients light.
 
     **Returns:** a `Result`; check ``result.ok`` (or call `check`) before use.
     """
-    ts = time_grid(case, duration, window_only)  # first: an unusable duration fails before any work
+    ts = t0 + time_grid(case, duration, window_only)  # first: an unusable duration fails before any work
     vf = build_vector_field(case)
     y0 = initial_state(vf, case.simulation.start) if y0 is None else y0
     sim = case.simulation
     t1 = float(case.simulation.duration if duration is None else duration)
-    sol = solve(vf, y0, 0.0, t1, jnp.asarray(ts), rtol=sim.rtol, atol=sim.atol,
+    sol = solve(vf, y0, t0, t0 + t1, jnp.asarray(ts), rtol=sim.rtol, atol=sim.atol,
                 max_steps=sim.max_steps, solver=sim.solver, progress=progress, adjoint=adjoint)
     outputs, final = sol.ys
     return Result(ts=jnp.asarray(ts), outputs=outputs, final=jax.tree.map(lambda x: x[-1], final),

@@ -50,9 +50,10 @@ def random_state(vf, rng, *, bit_speed=None, penetrations=PENETRATIONS):
     return y, unravel
 
 
+# spin-up: the random times (0-10 s) fall in the ramp (to 5 s) and after it
 @pytest.fixture(scope="module", params=[(), ("bit.model='stribeck'",), ("torsional_damper.enabled=false",),
-                                        ("impactors.damping_along='normal'",), ("operation.spin_up=12.0",)],
-                ids=["coulomb", "stribeck", "no-damper", "normal-damping", "spin-up"])  # spin-up: t < 10 s ramps
+                                        ("impactors.damping_along='normal'",), ("operation.spin_up=5.0",)],
+                ids=["coulomb", "stribeck", "no-damper", "normal-damping", "spin-up"])
 def fields(request):
     vf = build_vector_field(drilljax.load_case("da", list(request.param)))
     term, _, _ = flat_term(vf, initial_state(vf, "rest"))  # the right-hand side `simulate` integrates

@@ -91,6 +91,7 @@ def test_long_string_spin_up_swing_grows_with_wob():
                                                           "simulation.save_rate=100.0"])
         res = check(simulate(case))
         ts, w = np.asarray(res.ts), np.asarray(res.outputs["bit_speed"]) / RPM
+        assert (w > 1.0).any()
         free[wob] = ts[np.argmax(w > 1.0)]
         late = w[ts >= 18.0]
         swing[wob] = late.max() - late.min()
@@ -144,3 +145,19 @@ def test_gradient_through_the_spin_up():
     fd = (float(f(91.0 + h)) - float(f(91.0 - h))) / (2 * h)
     # measured 0.05165 rad/s per rpm, 3e-8 from the difference (the top drive, halfway: 0.5 x 2 pi / 60 = 0.0524)
     assert g > 0 and g == pytest.approx(fd, rel=1e-4)
+
+
+def test_a_run_continued_at_its_end_time_does_not_replay_the_spin_up():
+    """``simulate(case, y0=result.final, t0=result.ts[-1])`` carries the clock on: halfway through a
+    spin-up, two halves end where one whole run does. Restarted at t = 0 the top drive would
+    drop back to rest under a turning string."""
+    case = drilljax.load_case("da", QUIET + ["operation.spin_up=1.0", "simulation.duration=0.6",
+                                             "simulation.window=0.1", "simulation.save_rate=100.0"])
+    whole = check(simulate(case))
+    first = check(simulate(case, 0.3))
+    second = check(simulate(case, 0.3, y0=first.final, t0=float(first.ts[-1])))
+    assert float(second.ts[0]) == pytest.approx(0.3) and float(second.ts[-1]) == pytest.approx(0.6)
+    w_whole, w_second = float(whole.outputs["bit_speed"][-1]), float(second.outputs["bit_speed"][-1])
+    assert w_second == pytest.approx(w_whole, rel=1e-5)
+    replayed = check(simulate(case, 0.3, y0=first.final))
+    assert abs(float(replayed.outputs["bit_speed"][-1]) - w_whole) > 0.1 * abs(w_whole)
