@@ -27,10 +27,10 @@ from scipy.stats import t as student_t
 from tqdm import tqdm
 
 from .casefile import build, load_case_dict
+from .claims import CLAIMS
 from .ensemble import case_start, ensemble_keys
 from .metrics import RPM, point_rows, summary
 from .paper import (
-    CLAIMS,
     ENSEMBLE_SEED,
     ENSEMBLES,
     FIGURES,

@@ -10,10 +10,10 @@ import pytest
 
 from drilljax import replace
 from drilljax import reproduce as rp
+from drilljax.claims import CLAIMS
 from drilljax.ensemble import ensemble_keys, random_offsets
 from drilljax.grid import Axis
 from drilljax.paper import (
-    CLAIMS,
     ENSEMBLES,
     EVEN,
     MODAL_RUNS,

@@ -1,0 +1,249 @@
+"""The numbers and trends the paper states (Hu, Palazzolo & Karkoub 2016), each with the
+function that measures the same quantity from the results of `drilljax.paper`'s runs.
+
+A `Claim`'s ``measure`` takes the summaries `drilljax.reproduce` collects: run key ->
+`metrics.summary` dict; ensemble key -> `ensemble_summary` dict; steady run key ->
+`steady_summary` dict; modal run key -> `modal_summary` dict. `reproduce.compare` turns them
+into the comparison table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Claim:
+    text: str
+    paper: float | str
+    measure: object = field(repr=False)  # summaries -> float | bool
+    unit: str = ""
+    kind: str = "value"  # "value": within 25 %; "mean": the same for an ensemble mean, measured
+    # as (mean, standard error, starts); "trend": a boolean the paper asserts;
+    # "paired": a trend over an ensemble, measured as (mean, standard error, starts) of the
+    # per-start difference that the paper says is positive
+
+
+def _difference_stats(d):
+    """``(mean, standard error, starts)`` of the per-start differences `d`, failed (NaN) starts left out."""
+    d = d[np.isfinite(d)]
+    se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else float("nan")
+    return float(d.mean()) if d.size else float("nan"), se, int(d.size)
+
+
+def _paired(key, metric, larger, smaller):
+    """The per-start difference ``metric(larger) - metric(smaller)`` of ensemble `key` at two
+    of its axis values, over the starts that succeeded at both: ``(mean, standard error, starts)``."""
+
+    def measure(s):
+        e = s[key]
+        x = np.asarray(e["members"][metric], dtype=float)
+
+        def at(v):
+            hit = np.flatnonzero(np.isclose(e["values"], v, rtol=1e-9, atol=0.0))
+            if hit.size != 1:
+                raise ValueError(f"ensemble {key!r} has no {e['axis']} = {v} (values {e['values']})")
+            return x[hit[0]]
+
+        return _difference_stats(at(larger) - at(smaller))
+
+    return measure
+
+
+def _paired_between(larger, smaller, metric):
+    """The per-start difference ``metric(larger) - metric(smaller)`` between two one-value
+    ensembles run from the same starts: ``(mean, standard error, starts)``."""
+
+    def measure(s):
+        x = [np.asarray(s[k]["members"][metric], dtype=float) for k in (larger, smaller)]
+        if any(a.shape[0] != 1 for a in x) or x[0].shape != x[1].shape:
+            raise ValueError(f"{larger!r} and {smaller!r} must be one-value ensembles of the same starts")
+        return _difference_stats((x[0] - x[1])[0])
+
+    return measure
+
+
+def _mean(key, metric):
+    """``(mean, standard error, starts)`` of `metric` at the only value of one-value ensemble
+    `key`, over the starts that succeeded."""
+    return lambda s: (s[key]["mean"][metric][0], s[key]["stderr"][metric][0], int(s[key]["n_ok"][0]))
+
+
+def _amp(key, p):
+    return lambda s: s[key]["amplitude_mm"][p]
+
+
+def _speed(key, p):
+    return lambda s: s[key]["whirl_speed_mm_s"][p]
+
+
+def _nearest(values, target) -> int:
+    """Index of the entry of `values` nearest `target`: the paper's number names which mode it means."""
+    return int(np.argmin(np.abs(np.asarray(values, dtype=float) - target)))
+
+
+def _critical(key, kind, paper):
+    return lambda s: float(s[key][f"{kind}_rpm"][_nearest(s[key][f"{kind}_rpm"], paper)])
+
+
+def _first(key, kind):
+    return lambda s: float(np.min(s[key][f"{kind}_rpm"]))
+
+
+def _collar_peak(key, paper_rpm):
+    """Distance (m) below the collar's top A of the largest peak of the lateral shape strictly
+    inside the collar, for the forward critical speed nearest `paper_rpm`."""
+    return lambda s: s[key]["forward_collar_peak_m"][_nearest(s[key]["forward_rpm"], paper_rpm)]
+
+
+# A Kxy run is "unstable" if its whirl at D still grows from the window before the final one to
+# the final one (`metrics.whirl_growth_rate`) faster than a tenth of the paper's 0.46 /s, and
+# "stable" if it does not: a large but steady forced whirl is not an instability (without
+# dampers the linearly stable 4 kN/m string whirls at 53 mm).
+KXY_GROWTH_PER_S = 0.046
+
+
+def _growing(key):
+    return lambda s: s[key]["whirl_growth_per_s"]["D"] > KXY_GROWTH_PER_S
+
+
+def _swing_grows(key):
+    """Whether the bit speed's swing over the final window (max - min, mean over the starts) is
+    larger at the last value of ensemble `key` than at its first (the WOB trend of the 1.2 km runs)."""
+    def measure(s):
+        hi, lo = (np.asarray(s[key]["mean"][f"bit_rpm_{m}"], dtype=float) for m in ("max", "min"))
+        return bool(hi[-1] - lo[-1] > hi[0] - lo[0])
+    return measure
+
+
+def _no_stick_slip_at_every_value(key):
+    """Every member of ensemble `key` at every value free of stick-slip by the stick-slip flag that
+    `drilljax simulate` prints (`drilljax.metrics.stick_slip_flag`; a failed member counts as stick-slip)."""
+    return lambda s: not np.any(s[key]["members"]["stick_slip"])
+
+
+CLAIMS = [
+    Claim("ROB forward critical speed, 286 kg of impactors (Fig. 6)", 119.0, _critical("rob-modes", "forward", 119.0),
+          "rpm"),
+    Claim("ROB whirl mode at 119 rpm: its peak inside the collar (point C) lies 4.5 m below A (nodes 1.5 m apart)",
+          4.5, _collar_peak("rob-modes", 119.0), "m"),
+    Claim("ROB forward critical speed, 143 kg of impactors (Fig. 9)", 117.0,
+          _critical("rob-143-modes", "forward", 117.0), "rpm"),
+    Claim("DA forward critical speed (Fig. 14)", 91.0, _critical("da-modes", "forward", 91.0), "rpm"),
+    Claim("1.2 km string: first torsional critical speed (Figs 20-21)", 34.0,
+          _first("da-long-modes", "torsional"), "rpm"),
+    Claim("DA, Kxy = 7 kN/m at 93 rpm: growth rate of the least stable mode (real part of 0.46 + 9.78j)", 0.46,
+          lambda s: s["kxy-modes"]["least_stable"][0], "1/s"),
+    Claim("DA, Kxy = 7 kN/m at 93 rpm: frequency of the least stable mode (imaginary part)", 9.78,
+          lambda s: s["kxy-modes"]["least_stable"][1], "rad/s"),
+    Claim("DA, Kxy = 7 kN/m at 93 rpm: damping ratio of the least stable mode", -0.05,
+          lambda s: -s["kxy-modes"]["least_stable"][0] / np.hypot(*s["kxy-modes"]["least_stable"]), ""),
+    Claim("ROB amplitude at B, no impactors", 22.0, _amp("rob-none", "B"), "mm"),
+    Claim("ROB amplitude at C, no impactors", 12.0, _amp("rob-none", "C"), "mm"),
+    Claim("ROB amplitude at B, 286 kg, d = 10 mm", 14.0, _amp("rob-286", "B"), "mm"),
+    Claim("ROB amplitude at C, 286 kg, d = 10 mm", 8.0, _amp("rob-286", "C"), "mm"),
+    Claim("ROB amplitude at B, 143 kg, d = 10 mm", 16.0, _amp("rob-143", "B"), "mm"),
+    Claim("ROB amplitude at C, 143 kg, d = 10 mm", 9.0, _amp("rob-143", "C"), "mm"),
+    Claim("ROB amplitude at B, 286 kg, d = 10 mm, wall-riding whirl (fixed point)", 14.0,
+          _amp("rob-286-riding", "B"), "mm"),
+    Claim("ROB amplitude at C, 286 kg, d = 10 mm, wall-riding whirl (fixed point)", 8.0,
+          _amp("rob-286-riding", "C"), "mm"),
+    Claim("ROB amplitude at B, 143 kg, d = 10 mm, wall-riding whirl (fixed point)", 16.0,
+          _amp("rob-143-riding", "B"), "mm"),
+    Claim("ROB amplitude at C, 143 kg, d = 10 mm, wall-riding whirl (fixed point)", 9.0,
+          _amp("rob-143-riding", "C"), "mm"),
+    Claim("ROB, 286 kg, d = 10 mm: the wall-riding whirl is stable (friction smoothing 1 mm/s)", "yes",
+          lambda s: s["rob-286-riding"]["stable"], kind="trend"),
+    Claim("ROB, 143 kg, d = 10 mm: the wall-riding whirl is stable (friction smoothing 1 mm/s)", "yes",
+          lambda s: s["rob-143-riding"]["stable"], kind="trend"),
+    Claim("ROB: impactors reduce whirl at B and C", "yes",
+          lambda s: all(s["rob-286"]["amplitude_mm"][p] < s["rob-none"]["amplitude_mm"][p] for p in "BC"), kind="trend"),
+    Claim("ROB: 286 kg suppresses more than 143 kg (B and C)", "yes",
+          lambda s: all(s["rob-286"]["amplitude_mm"][p] < s["rob-143"]["amplitude_mm"][p] for p in "BC"), kind="trend"),
+    # "the lateral velocities of points B and C in impacting decrease from 200 mm/s and 115 mm/s
+    # to 180 mm/s and 105 mm/s" as the impactor mass rises from 143 to 286 kg (Figs 8-10)
+    Claim("ROB peak lateral velocity at B, 143 kg, d = 10 mm", 200.0, _speed("rob-143", "B"), "mm/s"),
+    Claim("ROB peak lateral velocity at C, 143 kg, d = 10 mm", 115.0, _speed("rob-143", "C"), "mm/s"),
+    Claim("ROB peak lateral velocity at B, 286 kg, d = 10 mm", 180.0, _speed("rob-286", "B"), "mm/s"),
+    Claim("ROB peak lateral velocity at C, 286 kg, d = 10 mm", 105.0, _speed("rob-286", "C"), "mm/s"),
+    Claim("ROB: lateral velocities at B and C lower with 286 kg than with 143 kg", "yes",
+          lambda s: all(s["rob-286"]["whirl_speed_mm_s"][p] < s["rob-143"]["whirl_speed_mm_s"][p] for p in "BC"),
+          kind="trend"),
+    # Fig. 10 and its discussion: the heavier impactors follow the collar less closely, so they
+    # move a little faster relative to it, and by Eq. (3) dissipate more per impact.
+    Claim("ROB: the impactor at C moves faster relative to the collar with 286 kg than with 143 kg (peak speed)",
+          "yes", lambda s: s["rob-286"]["impactor_speed_mm_s"]["C"] > s["rob-143"]["impactor_speed_mm_s"]["C"],
+          kind="trend"),
+    Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at B (amplitude d30 - d20)", "yes",
+          _paired("rob-clearance", "amplitude_B", 0.03, 0.02), "mm", kind="paired"),
+    Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at C (amplitude d30 - d20)", "yes",
+          _paired("rob-clearance", "amplitude_C", 0.03, 0.02), "mm", kind="paired"),
+    Claim("ROB, random starts: d = 10 mm leaves more whirl at C than d = 20 mm (amplitude d10 - d20)", "yes",
+          _paired("rob-clearance", "amplitude_C", 0.01, 0.02), "mm", kind="paired"),
+    Claim("ROB, random starts: impacts more frequent at d = 20 mm than at 30 mm (impact rate d20 - d30)",
+          "yes", _paired("rob-clearance", "impact_rate", 0.02, 0.03), "1/s", kind="paired"),
+    Claim("ROB, random starts: impacts more frequent at d = 10 mm than at 20 mm (impact rate d10 - d20)",
+          "yes", _paired("rob-clearance", "impact_rate", 0.01, 0.02), "1/s", kind="paired"),
+    # The paper's evidence for "collides more frequently" is a collision-state plot (1 in contact,
+    # 0 not; Figs 12-13), which shows how much of the time an impactor touches as well as how
+    # often it starts to: riding its wall, it touches nearly all the time and starts few contacts.
+    Claim("ROB, random starts: in contact more of the time at d = 20 mm than at 30 mm (contact fraction d20 - d30)",
+          "yes", _paired("rob-clearance", "contact_fraction", 0.02, 0.03), "", kind="paired"),
+    Claim("ROB, random starts: in contact more of the time at d = 10 mm than at 20 mm (contact fraction d10 - d20)",
+          "yes", _paired("rob-clearance", "contact_fraction", 0.01, 0.02), "", kind="paired"),
+    # Why a smaller clearance can suppress less (the paper's discussion of Figs 12-13): the impactor
+    # follows the collar more closely, so it strikes its wall more slowly, and by Eq. (3) a slower
+    # impact keeps more of its energy. The impact speed is the approach speed before each onset.
+    Claim("ROB, random starts: impactors strike their walls more slowly at d = 10 mm than at 20 mm "
+          "(impact speed d20 - d10)", "yes", _paired("rob-clearance", "impact_speed", 0.02, 0.01), "m/s",
+          kind="paired"),
+    Claim("ROB, random starts: impactors strike their walls more slowly at d = 20 mm than at 30 mm "
+          "(impact speed d30 - d20)", "yes", _paired("rob-clearance", "impact_speed", 0.03, 0.02), "m/s",
+          kind="paired"),
+    Claim("DA amplitude at D, no dampers", 14.0, _amp("da-none", "D"), "mm"),
+    Claim("DA amplitude at D, even masses (mean of random impactor starts)", 7.0,
+          _mean("da-even-random", "amplitude_D"), "mm", kind="mean"),
+    Claim("DA amplitude at D, mode-oriented masses (mean of random impactor starts)", 4.0,
+          _mean("da-mode-random", "amplitude_D"), "mm", kind="mean"),
+    Claim("DA, random starts: mode-oriented masses suppress more than even (amplitude at D, even - mode)", "yes",
+          _paired_between("da-even-random", "da-mode-random", "amplitude_D"), "mm", kind="paired"),
+    Claim("DA Coulomb, no dampers: peak bit speed / top-drive speed", 2.0,
+          lambda s: s["da-none"]["bit_rpm"]["max"] / 91.0, ""),
+    Claim("DA Coulomb, no dampers: stick-slip", "yes", lambda s: s["da-none"]["stick_slip"], kind="trend"),
+    Claim("DA Coulomb with torsional damper (mu_A = 0.002): no stick-slip", "yes",
+          lambda s: not s["da-even"]["stick_slip"], kind="trend"),
+    Claim("DA Stribeck, mu_A = 0.35, lambda = 0.02: limit-cycle minimum (mean of random impactor starts)", 77.0,
+          _mean("st-mu035-random", "bit_rpm_min"), "rpm", kind="mean"),
+    Claim("DA Stribeck, mu_A = 0.35, lambda = 0.02: limit-cycle maximum (mean of random impactor starts)", 105.0,
+          _mean("st-mu035-random", "bit_rpm_max"), "rpm", kind="mean"),
+    Claim("DA Stribeck with damper (mu_A = 0.002): no stick-slip", "yes",
+          lambda s: not s["st-mode"]["stick_slip"], kind="trend"),
+    Claim("1.2 km, Coulomb 30 kN: stick-slip without dampers", "yes", lambda s: s["long-c-none"]["stick_slip"], kind="trend"),
+    Claim("1.2 km, Coulomb 30 kN: suppressed with dampers", "yes", lambda s: not s["long-c"]["stick_slip"], kind="trend"),
+    Claim("1.2 km, Coulomb: suppressed with dampers at every WOB from 1 to 30 kN (2 random impactor starts each)",
+          "yes", _no_stick_slip_at_every_value("long-c-wob"), kind="trend"),
+    # "The speed oscillation will increase as WOB increases so the parametric study starts at zero WOB"
+    Claim("1.2 km, Coulomb with dampers: the bit's speed oscillation is wider at 30 kN than at 1 kN "
+          "(top drive at 34 rpm from t = 0)", "yes", _swing_grows("long-c-wob"), kind="trend"),
+    Claim("1.2 km, Coulomb with dampers, top drive spun up over 10 s: the speed oscillation is wider at 30 kN "
+          "than at 1 kN", "yes", _swing_grows("long-c-up-wob"), kind="trend"),
+    Claim("1.2 km, Coulomb, top drive spun up over 10 s: suppressed with dampers at 1, 10 and 30 kN "
+          "(2 random impactor starts each)", "yes", _no_stick_slip_at_every_value("long-c-up-wob"), kind="trend"),
+    Claim("1.2 km, Stribeck 3 kN: suppressed with dampers", "yes", lambda s: not s["long-s"]["stick_slip"], kind="trend"),
+    Claim("Kxy = 7 kN/m, no dampers: amplitude at D after 10 s", 400.0, _amp("kxy-none", "D"), "mm"),
+    Claim("Kxy = 7 kN/m with dampers: amplitude at D", 12.0, _amp("kxy", "D"), "mm"),
+    Claim("Kxy = 7 kN/m Coulomb, no dampers: unstable (the whirl at D grows over 6-10 s)", "yes",
+          _growing("kxy-none"), kind="trend"),
+    Claim("Kxy = 7 kN/m Coulomb with dampers: stable (the whirl at D does not grow over 6-10 s)", "yes",
+          lambda s: not _growing("kxy")(s), kind="trend"),
+    Claim("Kxy = 7 kN/m Coulomb, no dampers: stick-slip (Fig. 22, 8-10 s)", "yes",
+          lambda s: s["kxy-none"]["stick_slip"], kind="trend"),
+    Claim("Kxy = 7 kN/m Coulomb with dampers: stick-slip completely suppressed", "yes",
+          lambda s: not s["kxy"]["stick_slip"], kind="trend"),
+    Claim("Kxy = 7 kN/m Stribeck, no dampers: unstable (the whirl at D grows over 6-10 s; Fig. 23)", "yes",
+          _growing("kxy-st-none"), kind="trend"),
+    Claim("Kxy = 7 kN/m Stribeck with dampers: stable (the whirl at D does not grow over 6-10 s)", "yes",
+          lambda s: not _growing("kxy-st")(s), kind="trend"),
+]
