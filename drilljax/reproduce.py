@@ -47,6 +47,10 @@ from .results import write_atomic
 from .simulate import check, simulate
 
 QUICK_DURATION = 3.0
+QUICK_NOTE = (f"`--quick`: every run lasts {QUICK_DURATION:g} s and every ensemble has 2-4 starts, so this table "
+              "checks that the pipeline works, not the physics: runs the paper shows settled after 10-100 s (the ROB "
+              "whirl, the 1.2 km string, its spin-up) are read before they settle. The verdicts are those of "
+              "`drilljax reproduce` without `--quick`.")
 CONFIDENCE = 0.95
 
 
@@ -372,8 +376,12 @@ def reproduce(out: str | Path, quick: bool = False, progress: bool = True, runs=
                  lambda p: Path(p).write_text(json.dumps(json_ready(summaries), indent=2, allow_nan=False)))
     write_atomic(out / "comparison.json", lambda p: Path(p).write_text(json.dumps(rows, indent=2)))
     md = markdown_table(rows) + "\n" + commands_markdown(runs, ensembles, quick, steady_runs, modal_runs)
+    if quick:
+        md = QUICK_NOTE + "\n\n" + md
     write_atomic(out / "comparison.md", lambda p: Path(p).write_text(md))
     if progress:
+        if quick:
+            print(QUICK_NOTE)
         print(markdown_table(rows))
         print(f"figures and tables in {out}/")
     return rows

@@ -367,6 +367,7 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     assert json.loads((tmp_path / "comparison.json").read_text()) == rows
     md = (tmp_path / "comparison.md").read_text()
     assert "| claim |" in md and f"`{rp.command(runs[0], True)}`" in md
+    assert md.startswith(rp.QUICK_NOTE)  # a quick table says that its verdicts are not the full run's
     assert summaries["rob-d20r"]["command"] == rp.command(runs[0], True)
     assert summaries["rob-clearance"]["command"] == rp.command(ens[0], True)
     assert summaries["rob-286-riding"]["command"] == rp.command(steady[0], True)
