@@ -243,12 +243,25 @@ def _sig(x: float, digits: int = 4):
     return float(f"{x:.{digits}g}") if np.isfinite(x) else None
 
 
+class _MissingRun(KeyError):
+    """A claim's run, ensemble, steady or modal run is not among the summaries: its row is left out."""
+
+
+class _Summaries(dict):
+    def __missing__(self, key):
+        raise _MissingRun(key)
+
+
 def compare(summaries: dict) -> list[dict]:
+    """The comparison table's rows for the claims whose runs are in `summaries`. A claim whose run is
+    missing is left out (a partial reproduce); one whose run is there but lacks the metric it reads
+    raises the KeyError, so that a renamed metric cannot silently drop a row."""
     rows = []
+    summaries = _Summaries(summaries)
     for c in CLAIMS:
         try:
             value = c.measure(summaries)
-        except KeyError:
+        except _MissingRun:
             continue
         if c.kind == "trend":
             rows.append(dict(claim=c.text, paper=c.paper, drilljax="yes" if value else "no",

@@ -85,7 +85,8 @@ def test_paired_claims_are_per_start_differences():
              "(impact speed d30 - d20)"]
     assert s20["difference"] == pytest.approx(np.mean(np.subtract(SPEED[2], SPEED[1]))) and s20["verdict"] == "holds"
     # a difference of the wrong sign fails
-    flipped = rp.compare(_summaries({"amplitude_B": B, "amplitude_C": C, "impact_rate": RATE[::-1]}))
+    flipped = rp.compare(_summaries({"amplitude_B": B, "amplitude_C": C, "impact_rate": RATE[::-1],
+                                     "contact_fraction": FRAC, "impact_speed": SPEED}))
     assert [r["verdict"] for r in flipped if "impact rate" in r["claim"]] == ["fails", "fails"]
     table = rp.markdown_table(rows)
     assert "| +1.83 ± 0.17 mm (3 starts) | trend holds |" in table
@@ -128,7 +129,8 @@ def test_paired_claim_without_starts_or_value():
     """No start that succeeded at both clearances: no number (JSON null), not resolved. A claim
     on a clearance the ensemble lacks is an error, not a silent skip."""
     nan = [[np.nan] * 4] * 3
-    rows = rp.compare(_summaries({"amplitude_B": nan, "amplitude_C": C, "impact_rate": RATE}))
+    rows = rp.compare(_summaries({"amplitude_B": nan, "amplitude_C": C, "impact_rate": RATE, "contact_fraction": FRAC,
+                                  "impact_speed": SPEED}))
     r = rows[0]
     assert r["starts"] == 0 and r["difference"] is None and r["stderr"] is None and r["verdict"] == "unresolved"
     assert "(0 starts) | not resolved" in rp.markdown_table(rows)
@@ -173,21 +175,32 @@ def test_long_string_wob_claim_needs_every_member_inside_the_band():
     """The 1.2 km 'up to 30 kN' row holds only if no start at any WOB is flagged as stick-slip over
     the final window; the Kxy rows read the whirl's growth rate."""
     text = "1.2 km, Coulomb: suppressed with dampers at every WOB from 1 to 30 kN (2 random impactor starts each)"
-    inside = {"members": {"stick_slip": [[False, False], [False, False]]}}
+    swing = {"bit_rpm_min": [20.0, 27.0], "bit_rpm_max": [48.0, 40.0]}  # narrower at the larger WOB
+    inside = {"members": {"stick_slip": [[False, False], [False, False]]}, "mean": swing}
     rows = {r["claim"]: r for r in rp.compare({"long-c-wob": inside})}
     assert rows[text]["agrees"] and rows[text]["drilljax"] == "yes"
-    one_out = {"members": {"stick_slip": [[False, False], [False, True]]}}
+    sudden = next(k for k in rows if "wider at 30 kN" in k and "from t = 0" in k)
+    assert not rows[sudden]["agrees"]  # 28 rpm wide at 1 kN, 13 at 30 kN
+    one_out = {"members": {"stick_slip": [[False, False], [False, True]]}, "mean": swing}
     assert not {r["claim"]: r for r in rp.compare({"long-c-wob": one_out})}[text]["agrees"]
     # the WOB trend compares the mean swing (max - min) at the last WOB with that at the first
     grows = next(c for c in CLAIMS if "spun up" in c.text and "wider" in c.text)
     wider = {"long-c-up-wob": {"mean": {"bit_rpm_min": [33.0, 31.0, 26.0], "bit_rpm_max": [35.0, 37.0, 42.0]}}}
     narrower = {"long-c-up-wob": {"mean": {"bit_rpm_min": [20.0, 22.0, 27.0], "bit_rpm_max": [48.0, 46.0, 40.0]}}}
     assert grows.measure(wider) is True and grows.measure(narrower) is False
-    kxy = {"kxy-none": {"whirl_growth_per_s": {"D": 0.55}, "stick_slip": True},
-           "kxy": {"whirl_growth_per_s": {"D": 0.01}, "stick_slip": False}}
+    kxy = {"kxy-none": {"whirl_growth_per_s": {"D": 0.55}, "stick_slip": True, "amplitude_mm": {"D": 400.0}},
+           "kxy": {"whirl_growth_per_s": {"D": 0.01}, "stick_slip": False, "amplitude_mm": {"D": 12.0}}}
     rows = {r["claim"]: r for r in rp.compare(kxy)}
     assert rows["Kxy = 7 kN/m Coulomb, no dampers: unstable (the whirl at D grows over 6-10 s)"]["agrees"]
     assert rows["Kxy = 7 kN/m Coulomb with dampers: stable (the whirl at D does not grow over 6-10 s)"]["agrees"]
+
+
+def test_a_run_without_the_metric_a_claim_reads_is_an_error():
+    """A claim whose run is missing is left out (a partial reproduce); one whose run lacks the
+    metric it reads raises, so that a renamed metric cannot silently drop a row."""
+    assert rp.compare({}) == []
+    with pytest.raises(KeyError, match="whirl_growth_per_s"):
+        rp.compare({"kxy": {"stick_slip": False, "amplitude_mm": {"D": 12.0}}})
 
 
 def test_modal_summary_of_the_rob_string():
