@@ -180,11 +180,11 @@ class NumpyVectorField:
         spin, accel, top_angle = top_drive(p["spin"], p["spin_up"], t)
 
         # Motion at the collar stations (v, w, twist rows) and at the bit and unbalance point.
-        qq = np.stack([q, qd], axis=-1)
-        st, pt = p["station_op"] @ qq, p["point_op"][:2] @ qq
-        st_pos = np.stack([st[:ni, 0], st[ni:2 * ni, 0]], axis=-1)
-        st_vel = np.stack([st[:ni, 1], st[ni:2 * ni, 1]], axis=-1)
-        st_speed = spin + st[2 * ni:, 1]
+        st, std = p["station_op"] @ q, p["station_op"] @ qd
+        pt, ptd = p["point_op"][:2] @ q, p["point_op"][:2] @ qd
+        st_pos = np.stack([st[:ni], st[ni:2 * ni]], axis=-1)
+        st_vel = np.stack([std[:ni], std[ni:2 * ni]], axis=-1)
+        st_speed = spin + std[2 * ni:]
 
         # Impactor contact at each collar station.
         rel_pos = imp_pos - st_pos
@@ -195,7 +195,7 @@ class NumpyVectorField:
         f_imp = -f_col
 
         # Bit, damper, unbalance (at the collar's own angle: rigid rotation plus twist).
-        bit_speed = spin + pt[0, 1]
+        bit_speed = spin + ptd[0]
         tob = bit_torque(self.bit_model, bit_speed, p["bit_static"], p["bit_ratio"], p["bit_lambda"],
                          p["angular_width"], p["coulomb_decay"])
         rel_damper = damper_speed - bit_speed
@@ -204,8 +204,8 @@ class NumpyVectorField:
                                             p["angular_width"])
         else:
             damper = 0.0
-        angle = top_angle + pt[1, 0]
-        w = spin + pt[1, 1]
+        angle = top_angle + pt[1]
+        w = spin + ptd[1]
         unb_y, unb_z = p["unbalance_me"] * w**2 * np.cos(angle), p["unbalance_me"] * w**2 * np.sin(angle)
 
         # Generalized forces of the station loads and of the bit/damper torque and unbalance.

@@ -135,32 +135,32 @@ class VectorField(eqx.Module):
     def string_motion(self, y: State):
         """Lateral displacement/velocity (rows, 2) and twist/twist rate (rows,) at the model's nodes."""
         r = self.model.lat_rows.shape[0]
-        s = self.model.node_op @ jnp.stack([y.q, y.qd], axis=-1)  # (3 rows, 2): [v; w; twist] x [q, qd]
-        pos = jnp.stack([s[:r, 0], s[r:2 * r, 0]], axis=-1)
-        vel = jnp.stack([s[:r, 1], s[r:2 * r, 1]], axis=-1)
-        return pos, vel, s[2 * r:, 0], s[2 * r:, 1]
+        s, sd = self.model.node_op @ y.q, self.model.node_op @ y.qd  # (3 rows,) each: [v; w; twist]
+        pos = jnp.stack([s[:r], s[r:2 * r]], axis=-1)
+        vel = jnp.stack([sd[:r], sd[r:2 * r]], axis=-1)
+        return pos, vel, s[2 * r:], sd[2 * r:]
 
     def station_motion(self, q, qd, top_speed=None):
         """Lateral position and velocity (ni, 2) and absolute rotation speed (ni,) of the collar
         at each impactor station, the top drive turning at `top_speed` (default `spin`)."""
         ni = self.n_imp
-        st = self.station_op @ jnp.stack([q, qd], axis=-1)  # (3 ni, 2): [v; w; twist] x [motion, rate]
-        pos = jnp.stack([st[:ni, 0], st[ni:2 * ni, 0]], axis=-1)
-        vel = jnp.stack([st[:ni, 1], st[ni:2 * ni, 1]], axis=-1)
-        return pos, vel, (self.spin if top_speed is None else top_speed) + st[2 * ni:, 1]
+        st, std = self.station_op @ q, self.station_op @ qd  # (3 ni,) each: [v; w; twist]
+        pos = jnp.stack([st[:ni], st[ni:2 * ni]], axis=-1)
+        vel = jnp.stack([std[:ni], std[ni:2 * ni]], axis=-1)
+        return pos, vel, (self.spin if top_speed is None else top_speed) + std[2 * ni:]
 
     def forces(self, t, y: State) -> Forces:
         pos, vel, _, twist_rate = self.string_motion(y)  # every node (outputs); unused by `__call__`
         top_angle, top_speed, top_accel = self.top_drive(t)
         st_pos, st_vel, st_speed = self.station_motion(y.q, y.qd, top_speed)
-        pt = self.point_op[:2] @ jnp.stack([y.q, y.qd], axis=-1)  # (2, 2): [motion, rate]
+        pt, ptd = self.point_op[:2] @ y.q, self.point_op[:2] @ y.qd  # twist at the bit and the unbalance point
         rel_pos = y.imp_pos - st_pos
         c = impact_forces(
             rel_pos, y.imp_vel - st_vel, st_speed, y.imp_spin, self.clearance, self.k_contact,
             self.alpha, self.friction, self.r_impactor, self.r_housing,
             gap_width=self.gap_width, speed_width=self.sliding_width, damping_along=self.damping_along,
         )
-        bit_speed = top_speed + pt[0, 1]
+        bit_speed = top_speed + ptd[0]
         tob = bit_torque(self.bit_model, bit_speed, self.bit_static, self.bit_ratio, self.bit_lambda,
                          speed_width=self.angular_width, decay_speed=self.coulomb_decay)
         if self.damper_enabled:
@@ -168,8 +168,8 @@ class VectorField(eqx.Module):
                                             self.damper_friction_torque, speed_width=self.angular_width)
         else:
             damper = jnp.zeros(())
-        angle = top_angle + pt[1, 0]
-        w = top_speed + pt[1, 1]
+        angle = top_angle + pt[1]
+        w = top_speed + ptd[1]
         unb = self.unbalance_me * w**2 * jnp.stack([jnp.cos(angle), jnp.sin(angle)])
         return Forces(pos, vel, twist_rate, st_pos, st_vel, st_speed, rel_pos, c, bit_speed, tob, damper, unb,
                       top_speed, top_accel)
