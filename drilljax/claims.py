@@ -21,7 +21,7 @@ class Claim:
     measure: object = field(repr=False)  # summaries -> float | bool
     unit: str = ""
     kind: str = "value"  # "value": within 25 %; "mean": the same for an ensemble mean, measured
-    # as (mean, standard error, starts); "trend": a boolean the paper asserts;
+    # as (mean, standard error, starts); "trend": a boolean the paper asserts (None: no value);
     # "paired": a trend over an ensemble, measured as (mean, standard error, starts) of the
     # per-start difference that the paper says is positive
 
@@ -111,10 +111,12 @@ def _growing(key):
 
 def _swing_grows(key):
     """Whether the bit speed's swing over the final window (max - min, mean over the starts) is
-    larger at the last value of ensemble `key` than at its first (the WOB trend of the 1.2 km runs)."""
+    larger at the last value of ensemble `key` than at its first (the WOB trend of the 1.2 km runs);
+    None (no value) where either mean is not finite (every start at that value failed)."""
     def measure(s):
         hi, lo = (np.asarray(s[key]["mean"][f"bit_rpm_{m}"], dtype=float) for m in ("max", "min"))
-        return bool(hi[-1] - lo[-1] > hi[0] - lo[0])
+        last, first = hi[-1] - lo[-1], hi[0] - lo[0]
+        return bool(last > first) if np.isfinite(last) and np.isfinite(first) else None
     return measure
 
 

@@ -263,8 +263,8 @@ def compare(summaries: dict) -> list[dict]:
             value = c.measure(summaries)
         except _MissingRun:
             continue
-        if c.kind == "trend":
-            rows.append(dict(claim=c.text, paper=c.paper, drilljax="yes" if value else "no",
+        if c.kind == "trend":  # None: the runs give no value (e.g. every start of an ensemble failed)
+            rows.append(dict(claim=c.text, paper=c.paper, drilljax=None if value is None else "yes" if value else "no",
                              agrees=bool(value)))
         elif c.kind == "paired":
             mean, se, n = value
@@ -303,8 +303,8 @@ def markdown_table(rows: list[dict]) -> str:
                      if r["stderr"] is not None else f"({r['starts']} starts)")
             lines.append(f"| {r['claim']} | {r['paper']} | {value} | {words[r['verdict']]} |")
         elif "agrees" in r:
-            agree = "trend holds" if r["agrees"] else "trend FAILS"
-            lines.append(f"| {r['claim']} | {r['paper']} | {r['drilljax']} | {agree} |")
+            agree = "trend holds" if r["agrees"] else "trend FAILS" if r["drilljax"] else "no value"
+            lines.append(f"| {r['claim']} | {r['paper']} | {r['drilljax'] or 'no value'} | {agree} |")
         elif r["drilljax"] is None:
             n = f" ({r['starts']} starts)" if "starts" in r else ""
             lines.append(f"| {r['claim']} | {r['paper']} {r['unit']} | no value{n} | not finite |")

@@ -188,6 +188,14 @@ def test_long_string_wob_claim_needs_every_member_inside_the_band():
     wider = {"long-c-up-wob": {"mean": {"bit_rpm_min": [33.0, 31.0, 26.0], "bit_rpm_max": [35.0, 37.0, 42.0]}}}
     narrower = {"long-c-up-wob": {"mean": {"bit_rpm_min": [20.0, 22.0, 27.0], "bit_rpm_max": [48.0, 46.0, 40.0]}}}
     assert grows.measure(wider) is True and grows.measure(narrower) is False
+    # every start at 30 kN failed: no value, not a failed trend
+    failed = {"long-c-up-wob": {"mean": {"bit_rpm_min": [33.0, 31.0, np.nan], "bit_rpm_max": [35.0, 37.0, np.nan]},
+                                "members": {"stick_slip": [[False, False], [False, False], [True, True]]}}}
+    assert grows.measure(failed) is None
+    row = next(r for r in rp.compare(failed) if r["claim"] == grows.text)
+    assert row["drilljax"] is None and not row["agrees"]
+    assert f"| {grows.text} | yes | no value | no value |" in rp.markdown_table([row])
+    json.dumps(row, allow_nan=False)
     kxy = {"kxy-none": {"whirl_growth_per_s": {"D": 0.55}, "stick_slip": True, "amplitude_mm": {"D": 400.0}},
            "kxy": {"whirl_growth_per_s": {"D": 0.01}, "stick_slip": False, "amplitude_mm": {"D": 12.0}}}
     rows = {r["claim"]: r for r in rp.compare(kxy)}
