@@ -23,7 +23,15 @@ class Claim:
     kind: str = "value"  # "value": within 25 %; "mean": the same for an ensemble mean, measured
     # as (mean, standard error, starts); "trend": a boolean the paper asserts (None: no value);
     # "paired": a trend over an ensemble, measured as (mean, standard error, starts) of the
-    # per-start difference that the paper says is positive
+    # per-start difference that the paper says is positive; "exceeds": one run's metric against
+    # another's, measured as (a, b), the paper saying a > b, a tie within `RESOLUTION`
+
+
+# A metric of one run against the same metric of another: apart by less than this share, they are
+# a tie. 1 % is what the metrics are converged to under tolerance, mesh and smoothing refinement
+# (`drilljax.convergence`), and round-off alone moved the chattering 143 kg run's impactor speed
+# at C by 0.7 % (124.75 to 123.85 mm/s, when two matrix products were split in two).
+RESOLUTION = 0.01
 
 
 def _difference_stats(d):
@@ -176,8 +184,8 @@ CLAIMS = [
     # Fig. 10 and its discussion: the heavier impactors follow the collar less closely, so they
     # move a little faster relative to it, and by Eq. (3) dissipate more per impact.
     Claim("ROB: the impactor at C moves faster relative to the collar with 286 kg than with 143 kg (peak speed)",
-          "yes", lambda s: s["rob-286"]["impactor_speed_mm_s"]["C"] > s["rob-143"]["impactor_speed_mm_s"]["C"],
-          kind="trend"),
+          "yes", lambda s: (s["rob-286"]["impactor_speed_mm_s"]["C"], s["rob-143"]["impactor_speed_mm_s"]["C"]),
+          "mm/s", kind="exceeds"),
     Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at B (amplitude d30 - d20)", "yes",
           _paired("rob-clearance", "amplitude_B", 0.03, 0.02), "mm", kind="paired"),
     Claim("ROB, random starts: d = 20 mm suppresses more than d = 30 mm at C (amplitude d30 - d20)", "yes",

@@ -27,7 +27,7 @@ from scipy.stats import t as student_t
 from tqdm import tqdm
 
 from .casefile import build, load_case_dict
-from .claims import CLAIMS
+from .claims import CLAIMS, RESOLUTION
 from .ensemble import case_start, ensemble_keys
 from .metrics import RPM, point_rows, summary
 from .paper import (
@@ -227,6 +227,12 @@ def verdict(mean: float, stderr: float, starts: int) -> str:
     return "fails" if mean + half < 0 else "unresolved"
 
 
+def exceeds_verdict(rel: float) -> str:
+    """``"holds"``, ``"fails"`` or ``"tie"`` for ``a / b - 1`` where the paper says ``a > b``:
+    apart by less than `RESOLUTION` the two runs are a tie."""
+    return "holds" if rel > RESOLUTION else "fails" if rel < -RESOLUTION else "tie"
+
+
 def json_ready(x):
     """`x` (nested dicts, lists, numbers) with every non-finite float replaced by None (JSON null)."""
     if isinstance(x, dict):
@@ -266,6 +272,12 @@ def compare(summaries: dict) -> list[dict]:
         if c.kind == "trend":  # None: the runs give no value (e.g. every start of an ensemble failed)
             rows.append(dict(claim=c.text, paper=c.paper, drilljax=None if value is None else "yes" if value else "no",
                              agrees=bool(value)))
+        elif c.kind == "exceeds":
+            a, b = (float(x) for x in value)
+            rel = a / b - 1.0
+            v = "unresolved" if not np.isfinite(rel) else exceeds_verdict(rel)
+            rows.append(dict(claim=c.text, paper=c.paper, drilljax=_sig(a), versus=_sig(b), unit=c.unit,
+                             deviation=_sig(rel), verdict=v, agrees=v == "holds"))
         elif c.kind == "paired":
             mean, se, n = value
             v = verdict(mean, se, n)
@@ -297,7 +309,13 @@ def markdown_table(rows: list[dict]) -> str:
     words = {"holds": "trend holds", "fails": "trend FAILS",
              "unresolved": f"not resolved (the {100 * CONFIDENCE:g} % interval contains 0)"}
     for r in rows:
-        if "verdict" in r:
+        if "versus" in r:
+            tie = f"not resolved (a tie: apart by less than {100 * RESOLUTION:g} %)"
+            agree = {"holds": "trend holds", "fails": "trend FAILS", "tie": tie, "unresolved": "no value"}[r["verdict"]]
+            value = (f"{r['drilljax']:.4g} against {r['versus']:.4g} {r['unit']} ({100 * r['deviation']:+.2f} %)"
+                     if r["deviation"] is not None else "no value")
+            lines.append(f"| {r['claim']} | {r['paper']} | {value} | {agree} |")
+        elif "verdict" in r:
             unit = f" {r['unit']}" if r["unit"] else ""
             value = (f"{r['difference']:+.3g} ± {r['stderr']:.2g}{unit} ({r['starts']} starts)"
                      if r["stderr"] is not None else f"({r['starts']} starts)")

@@ -203,6 +203,28 @@ def test_long_string_wob_claim_needs_every_member_inside_the_band():
     assert rows["Kxy = 7 kN/m Coulomb with dampers: stable (the whirl at D does not grow over 6-10 s)"]["agrees"]
 
 
+def test_one_run_against_another_is_a_tie_within_the_resolution():
+    """Fig. 10's row compares the impactor speed at C of two runs: apart by less than 1 % (what
+    the metrics are converged to) they are a tie, not a trend either way."""
+    text = "ROB: the impactor at C moves faster relative to the collar with 286 kg than with 143 kg (peak speed)"
+
+    def row(a, b):
+        other = {"amplitude_mm": {"B": 14.0, "C": 8.0}, "whirl_speed_mm_s": {"B": 180.0, "C": 105.0}}  # other rows'
+        s = {k: {"impactor_speed_mm_s": {"C": v}, **other} for k, v in (("rob-286", a), ("rob-143", b))}
+        return next(r for r in rp.compare(s) if r["claim"] == text)
+
+    assert row(124.68, 123.85)["verdict"] == "tie" and not row(124.68, 123.85)["agrees"]  # +0.67 %
+    assert row(124.68, 124.75)["verdict"] == "tie"  # -0.06 %
+    assert row(130.0, 124.0)["verdict"] == "holds" and row(130.0, 124.0)["agrees"]
+    assert row(120.0, 124.0)["verdict"] == "fails"
+    assert row(float("nan"), 124.0)["verdict"] == "unresolved"
+    r = row(124.68, 123.85)
+    assert r["drilljax"] == 124.7 and r["versus"] == 123.8 and r["deviation"] == pytest.approx(0.0067, abs=1e-4)
+    line = rp.markdown_table([r])
+    assert "124.7 against 123.8 mm/s (+0.67 %) | not resolved (a tie: apart by less than 1 %)" in line
+    json.dumps(rp.json_ready(row(float("nan"), 124.0)), allow_nan=False)
+
+
 def test_a_run_without_the_metric_a_claim_reads_is_an_error():
     """A claim whose run is missing is left out (a partial reproduce); one whose run lacks the
     metric it reads raises, so that a renamed metric cannot silently drop a row."""
