@@ -18,7 +18,7 @@ import numpy as np
 class Claim:
     text: str
     paper: float | str
-    measure: object = field(repr=False)  # summaries -> float | bool
+    measure: object = field(repr=False)  # summaries -> float | bool | None | tuple (see `kind`)
     unit: str = ""
     kind: str = "value"  # "value": within 25 %; "mean": the same for an ensemble mean, measured
     # as (mean, standard error, starts); "trend": a boolean the paper asserts (None: no value);
@@ -28,9 +28,10 @@ class Claim:
 
 
 # A metric of one run against the same metric of another: apart by less than this share, they are
-# a tie. 1 % is what the metrics are converged to under tolerance, mesh and smoothing refinement
-# (`drilljax.convergence`), and round-off alone moved the chattering 143 kg run's impactor speed
-# at C by 0.7 % (124.75 to 123.85 mm/s, when two matrix products were split in two).
+# a tie. 1 % is the convergence criterion the metrics are held to under tolerance, mesh and
+# smoothing refinement (`drilljax.convergence`); chaotic runs meet it less well, and round-off
+# alone moved the chattering 143 kg run's impactor speed at C by 0.72 % (124.75 to 123.85 mm/s,
+# when two matrix products were split in two), so a difference of 1 % is only just resolved.
 RESOLUTION = 0.01
 
 
@@ -114,7 +115,20 @@ KXY_GROWTH_PER_S = 0.046
 
 
 def _growing(key):
-    return lambda s: s[key]["whirl_growth_per_s"]["D"] > KXY_GROWTH_PER_S
+    """Whether the whirl at D of run `key` grows faster than `KXY_GROWTH_PER_S`; None (no value)
+    where the growth rate is not finite."""
+    def measure(s):
+        g = float(s[key]["whirl_growth_per_s"]["D"])
+        return bool(g > KXY_GROWTH_PER_S) if np.isfinite(g) else None
+    return measure
+
+
+def _stable(key):
+    """Not `_growing`; None where that has no value."""
+    def measure(s):
+        g = _growing(key)(s)
+        return None if g is None else not g
+    return measure
 
 
 def _swing_grows(key):
@@ -247,7 +261,7 @@ CLAIMS = [
     Claim("Kxy = 7 kN/m Coulomb, no dampers: unstable (the whirl at D grows over 6-10 s)", "yes",
           _growing("kxy-none"), kind="trend"),
     Claim("Kxy = 7 kN/m Coulomb with dampers: stable (the whirl at D does not grow over 6-10 s)", "yes",
-          lambda s: not _growing("kxy")(s), kind="trend"),
+          _stable("kxy"), kind="trend"),
     Claim("Kxy = 7 kN/m Coulomb, no dampers: stick-slip (Fig. 22, 8-10 s)", "yes",
           lambda s: s["kxy-none"]["stick_slip"], kind="trend"),
     Claim("Kxy = 7 kN/m Coulomb with dampers: stick-slip completely suppressed", "yes",
@@ -255,5 +269,5 @@ CLAIMS = [
     Claim("Kxy = 7 kN/m Stribeck, no dampers: unstable (the whirl at D grows over 6-10 s; Fig. 23)", "yes",
           _growing("kxy-st-none"), kind="trend"),
     Claim("Kxy = 7 kN/m Stribeck with dampers: stable (the whirl at D does not grow over 6-10 s)", "yes",
-          lambda s: not _growing("kxy-st")(s), kind="trend"),
+          _stable("kxy-st"), kind="trend"),
 ]

@@ -229,7 +229,9 @@ def verdict(mean: float, stderr: float, starts: int) -> str:
 
 def exceeds_verdict(rel: float) -> str:
     """``"holds"``, ``"fails"`` or ``"tie"`` for ``a / b - 1`` where the paper says ``a > b``:
-    apart by less than `RESOLUTION` the two runs are a tie."""
+    apart by less than `RESOLUTION` the two runs are a tie; ``"no value"`` if `rel` is not finite."""
+    if not np.isfinite(rel):
+        return "no value"
     return "holds" if rel > RESOLUTION else "fails" if rel < -RESOLUTION else "tie"
 
 
@@ -273,10 +275,11 @@ def compare(summaries: dict) -> list[dict]:
             rows.append(dict(claim=c.text, paper=c.paper, drilljax=None if value is None else "yes" if value else "no",
                              agrees=bool(value)))
         elif c.kind == "exceeds":
-            a, b = (float(x) for x in value)
-            rel = a / b - 1.0
-            v = "unresolved" if not np.isfinite(rel) else exceeds_verdict(rel)
-            rows.append(dict(claim=c.text, paper=c.paper, drilljax=_sig(a), versus=_sig(b), unit=c.unit,
+            a, b = (np.nan if x is None else float(x) for x in value)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rel = float(np.float64(a) / np.float64(b) - 1.0)
+            v = exceeds_verdict(rel)
+            rows.append(dict(claim=c.text, paper=c.paper, drilljax=_sig(a, 5), versus=_sig(b, 5), unit=c.unit,
                              deviation=_sig(rel), verdict=v, agrees=v == "holds"))
         elif c.kind == "paired":
             mean, se, n = value
@@ -295,6 +298,7 @@ def compare(summaries: dict) -> list[dict]:
             else:  # e.g. an ensemble none of whose starts succeeded
                 rows.append(dict(claim=c.text, paper=c.paper, drilljax=None, unit=c.unit, deviation=None,
                                  within_25_percent=False, **extra))
+        rows[-1]["kind"] = c.kind  # the claim's kind (`claims.Claim`), which says what the row's fields mean
     return rows
 
 
@@ -311,8 +315,8 @@ def markdown_table(rows: list[dict]) -> str:
     for r in rows:
         if "versus" in r:
             tie = f"not resolved (a tie: apart by less than {100 * RESOLUTION:g} %)"
-            agree = {"holds": "trend holds", "fails": "trend FAILS", "tie": tie, "unresolved": "no value"}[r["verdict"]]
-            value = (f"{r['drilljax']:.4g} against {r['versus']:.4g} {r['unit']} ({100 * r['deviation']:+.2f} %)"
+            agree = {"holds": "trend holds", "fails": "trend FAILS", "tie": tie, "no value": "no value"}[r["verdict"]]
+            value = (f"{r['drilljax']:.5g} against {r['versus']:.5g} {r['unit']} ({100 * r['deviation']:+.2f} %)"
                      if r["deviation"] is not None else "no value")
             lines.append(f"| {r['claim']} | {r['paper']} | {value} | {agree} |")
         elif "verdict" in r:

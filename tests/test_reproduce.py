@@ -199,8 +199,14 @@ def test_long_string_wob_claim_needs_every_member_inside_the_band():
     kxy = {"kxy-none": {"whirl_growth_per_s": {"D": 0.55}, "stick_slip": True, "amplitude_mm": {"D": 400.0}},
            "kxy": {"whirl_growth_per_s": {"D": 0.01}, "stick_slip": False, "amplitude_mm": {"D": 12.0}}}
     rows = {r["claim"]: r for r in rp.compare(kxy)}
-    assert rows["Kxy = 7 kN/m Coulomb, no dampers: unstable (the whirl at D grows over 6-10 s)"]["agrees"]
-    assert rows["Kxy = 7 kN/m Coulomb with dampers: stable (the whirl at D does not grow over 6-10 s)"]["agrees"]
+    unstable = "Kxy = 7 kN/m Coulomb, no dampers: unstable (the whirl at D grows over 6-10 s)"
+    stable = "Kxy = 7 kN/m Coulomb with dampers: stable (the whirl at D does not grow over 6-10 s)"
+    assert rows[unstable]["agrees"] and rows[stable]["agrees"]
+    kxy["kxy"]["whirl_growth_per_s"]["D"] = 0.3  # growing with dampers: not stable
+    assert not {r["claim"]: r for r in rp.compare(kxy)}[stable]["agrees"]
+    kxy["kxy"]["whirl_growth_per_s"]["D"] = float("nan")  # no growth rate: no value, not "stable"
+    row = {r["claim"]: r for r in rp.compare(kxy)}[stable]
+    assert row["drilljax"] is None and not row["agrees"]
 
 
 def test_one_run_against_another_is_a_tie_within_the_resolution():
@@ -217,12 +223,17 @@ def test_one_run_against_another_is_a_tie_within_the_resolution():
     assert row(124.68, 124.75)["verdict"] == "tie"  # -0.06 %
     assert row(130.0, 124.0)["verdict"] == "holds" and row(130.0, 124.0)["agrees"]
     assert row(120.0, 124.0)["verdict"] == "fails"
-    assert row(float("nan"), 124.0)["verdict"] == "unresolved"
     r = row(124.68, 123.85)
-    assert r["drilljax"] == 124.7 and r["versus"] == 123.8 and r["deviation"] == pytest.approx(0.0067, abs=1e-4)
+    assert r["drilljax"] == 124.68 and r["versus"] == 123.85 and r["deviation"] == pytest.approx(0.0067, abs=1e-4)
+    assert r["kind"] == "exceeds"
     line = rp.markdown_table([r])
-    assert "124.7 against 123.8 mm/s (+0.67 %) | not resolved (a tie: apart by less than 1 %)" in line
-    json.dumps(rp.json_ready(row(float("nan"), 124.0)), allow_nan=False)
+    assert "124.68 against 123.85 mm/s (+0.67 %) | not resolved (a tie: apart by less than 1 %)" in line
+    # no value where either figure is missing or the reference is zero; the rows stay JSON without NaN
+    for a, b in ((float("nan"), 124.0), (124.0, 0.0), (None, 124.0)):
+        r = row(a, b)
+        assert r["verdict"] == "no value" and not r["agrees"] and r["deviation"] is None
+        assert rp.markdown_table([r]).rstrip().endswith("| yes | no value | no value |")
+        json.dumps(r, allow_nan=False)
 
 
 def test_a_run_without_the_metric_a_claim_reads_is_an_error():
