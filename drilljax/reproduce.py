@@ -310,22 +310,21 @@ def _three_figures(x: float) -> str:
 
 def markdown_table(rows: list[dict]) -> str:
     lines = ["| claim | paper | drilljax | agreement |", "|---|---|---|---|"]
-    words = {"holds": "trend holds", "fails": "trend FAILS",
-             "unresolved": f"not resolved (the {100 * CONFIDENCE:g} % interval contains 0)"}
+    words = {"holds": "trend holds", "fails": "trend FAILS", "no value": "no value",
+             "unresolved": f"not resolved (the {100 * CONFIDENCE:g} % interval contains 0)",
+             "tie": f"not resolved (a tie: apart by less than {100 * RESOLUTION:g} %)"}
     for r in rows:
         if "versus" in r:
-            tie = f"not resolved (a tie: apart by less than {100 * RESOLUTION:g} %)"
-            agree = {"holds": "trend holds", "fails": "trend FAILS", "tie": tie, "no value": "no value"}[r["verdict"]]
             value = (f"{r['drilljax']:.5g} against {r['versus']:.5g} {r['unit']} ({100 * r['deviation']:+.2f} %)"
                      if r["deviation"] is not None else "no value")
-            lines.append(f"| {r['claim']} | {r['paper']} | {value} | {agree} |")
+            lines.append(f"| {r['claim']} | {r['paper']} | {value} | {words[r['verdict']]} |")
         elif "verdict" in r:
             unit = f" {r['unit']}" if r["unit"] else ""
             value = (f"{r['difference']:+.3g} ± {r['stderr']:.2g}{unit} ({r['starts']} starts)"
                      if r["stderr"] is not None else f"({r['starts']} starts)")
             lines.append(f"| {r['claim']} | {r['paper']} | {value} | {words[r['verdict']]} |")
         elif "agrees" in r:
-            agree = "trend holds" if r["agrees"] else "trend FAILS" if r["drilljax"] else "no value"
+            agree = words["holds" if r["agrees"] else "fails" if r["drilljax"] else "no value"]
             lines.append(f"| {r['claim']} | {r['paper']} | {r['drilljax'] or 'no value'} | {agree} |")
         elif r["drilljax"] is None:
             n = f" ({r['starts']} starts)" if "starts" in r else ""
