@@ -227,7 +227,8 @@ class VectorField(eqx.Module):
 
         Everything at rest reads the same as the rigid rotation's ``0.5 J spin^2`` per body.
         It changes by minus the dissipated power plus the power of the loads not counted as
-        dissipation (bit torque, unbalance, mud drag of the rigid rotation), and, with friction
+        dissipation (bit torque, unbalance, mud drag of the rigid rotation, and the cross-coupled
+        stiffness, not conservative: ``qd_w . (kc q_v) - qd_v . (kc q_w)`` with `ReducedModel.kc`), and, with friction
         between impactor and collar while the string turns, by the spin times the friction
         couple ``tangential (R2 - R1)``: the twist is measured from the rigid rotation but the
         lateral motion is not, so the part of the contact's moment that turns the impactors'
@@ -306,8 +307,11 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
 
     - ``"rest"``: the whole string, bit, impactors and damper at rest while the top
       drive already turns at the spin speed (twist rate ``-spin`` at every node,
-      zero twist): the bit starts stuck, as when rotation starts on bottom. With a
-      spin-up (`top_drive`) the top drive starts at rest too (twist rate zero).
+      zero twist): the bit starts stuck, as when rotation starts on bottom. "At rest"
+      holds as far as the kept torsional modes can express a rigid rotation against a
+      fixed top: in `da` (8 modes) the bit starts at 0.082 rad/s and the stations at
+      -0.08 to +0.08 rad/s, a transient of a few milliseconds. With a spin-up
+      (`top_drive`) the top drive starts at rest too (twist rate zero).
     - ``"rotating"``: steady rotation at the spin speed, wound up by the mud drag
       and the sliding bit torque at that speed, and whirling on the linear
       steady-state orbit of the unbalance (`unbalance_orbit`), so that a run

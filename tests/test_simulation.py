@@ -114,6 +114,38 @@ def test_energy_balance_with_the_torsional_damper_spinning_up():
     assert np.abs(E + D - E[0]).max() < 1e-6 * D[-1]  # measured: 2.9e-8 of 232 J
 
 
+def test_power_balance_counts_the_cross_coupled_stiffness():
+    """The cross-coupled stiffness is not conservative: at a state with every impactor in
+    contact, the string moving and Kxy = 7 kN/m, the rate of change of `VectorField.energy`
+    is minus the dissipated power plus the work rate of the cross-coupling,
+    ``qd_w . (kc q_v) - qd_v . (kc q_w)``, to round-off."""
+    case = build(load_case_dict("da", ["cross_coupling.kxy=7000.0", "unbalance.eccentricity=0.0",
+                                       "bit.model='none'", "operation.rpm=0.0", "smoothing.gap=1e-9"]))
+    vf = build_vector_field(case)
+    rng = np.random.default_rng(1)
+    y = initial_state(vf, "rest")
+    nl, nt = vf.n_lat, y.q.size - 2 * vf.n_lat
+    q = jnp.asarray(np.concatenate([3e-2 * rng.normal(size=2 * nl), np.zeros(nt)]))
+    qd = jnp.asarray(np.concatenate([3e-1 * rng.normal(size=2 * nl), 1e-2 * rng.normal(size=nt)]))
+    y = eqx.tree_at(lambda s: (s.q, s.qd), y, (q, qd))
+    pos, vel, _ = vf.station_motion(y.q, y.qd)
+    ang = rng.uniform(0, 2 * np.pi, vf.n_imp)
+    n = jnp.asarray(np.stack([np.cos(ang), np.sin(ang)], -1))
+    y = eqx.tree_at(lambda s: (s.imp_pos, s.imp_vel, s.imp_spin), y,
+                    (pos + (vf.clearance + 2e-6) * n, vel + 0.05 * jnp.asarray(rng.normal(size=(vf.n_imp, 2))),
+                     jnp.asarray(rng.normal(size=vf.n_imp))))
+    f = vf.forces(0.0, y)
+    assert float(jnp.min(f.contact["normal_force"])) > 100.0  # every impactor presses on its wall
+    rates = vf.rates(y, f)
+    de_dt = float(jax.jvp(vf.energy, (y,), (rates,))[1])
+    kc = vf.model.kc
+    p_kc = float(qd[nl:2 * nl] @ (kc @ q[:nl]) - qd[:nl] @ (kc @ q[nl:2 * nl]))
+    dissipated = float(rates.dissipated)
+    assert dissipated > 10.0 and abs(p_kc) > 0.1  # measured: 40.1 W and -0.61 W
+    assert abs(de_dt + dissipated - p_kc) < 1e-9 * dissipated  # measured: 9e-13 W
+    assert abs(de_dt + dissipated) > 1e6 * abs(de_dt + dissipated - p_kc)  # without the term it does not close
+
+
 @pytest.fixture(scope="module")
 def coulomb_runs():
     """DA, Coulomb bit, impactors off, with and without the torsional damper (8 s from rest)."""
