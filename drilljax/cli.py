@@ -111,7 +111,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--method", choices=("transient", "steady"), default="transient",
                     help="time simulation of each design (default) or its synchronous fixed point and stability")
     sw.add_argument("--duration", type=float, help="simulated time in s (default: simulation.duration)")
-    sw.add_argument("--chunk", type=int, metavar="C", help="most runs per batch (default: bounded by memory)")
+    sw.add_argument("--chunk", type=int, metavar="C",
+                    help="most runs per vmapped batch (default: one per CPU device, where single runs are "
+                         "faster; on an accelerator as many as memory allows, up to 4096 per device)")
     sw.add_argument("--out", metavar="FILE", required=True,
                     help="netCDF file to write; finished chunks are kept in FILE.partial/ until it is written, "
                          "and a rerun of the same sweep resumes from them")

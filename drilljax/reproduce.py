@@ -52,6 +52,10 @@ QUICK_NOTE = (f"`--quick`: every run lasts {QUICK_DURATION:g} s and every ensemb
               "whirl, the 1.2 km string, its spin-up) are read before they settle. The verdicts are those of "
               "`drilljax reproduce` without `--quick`.")
 CONFIDENCE = 0.95
+# Runs per vmapped batch of an ensemble and device. A sweep's CPU default is one run per batch,
+# which is faster there; reproduce keeps batching each ensemble whole, as it always has, so that
+# its figures stay those the docs quote (a chaotic run rounds differently alone and in a batch).
+ENSEMBLE_BATCH = 64
 
 
 def _overrides(run: Run | Ensemble, quick: bool) -> tuple[str, ...]:
@@ -83,7 +87,7 @@ def command(run: Run | Ensemble | SteadyRun | ModalRun, quick: bool = False) -> 
     if isinstance(run, Ensemble):
         values = ",".join(repr(float(v)) for v in run.values)
         argv = ["sweep", run.case, *sets, f"--grid={run.axis}={values}", f"--ensemble={n_members(run, quick)}",
-                f"--seed={ENSEMBLE_SEED}", f"--out={run.key}.nc"]
+                f"--seed={ENSEMBLE_SEED}", f"--chunk={ensemble_chunk(run, quick)}", f"--out={run.key}.nc"]
     else:
         start = [] if run.ensemble is None else ["--random-start=0", f"--seed={ENSEMBLE_SEED}"]
         argv = ["simulate", run.case, *sets, *start, f"--out={run.key}"]
@@ -147,6 +151,14 @@ def ensemble_summary(ds) -> dict:
                 members=members, mean=mean, stderr=stderr)
 
 
+def ensemble_chunk(e: Ensemble, quick: bool = False) -> int:
+    """Runs per batch of ensemble `e`: up to `ENSEMBLE_BATCH` per device, as memory allows
+    (`drilljax.sweep.default_chunk`), which puts each of today's ensembles in one batch."""
+    from .sweep import default_chunk
+
+    return default_chunk(_case(e, quick), max_per_device=ENSEMBLE_BATCH)
+
+
 def run_ensembles(ensembles=ENSEMBLES, quick: bool = False, progress: bool = True) -> dict:
     """Run every ensemble with `drilljax.sweep.sweep`; returns ``{key: ensemble_summary}``."""
     from .sweep import sweep
@@ -156,7 +168,7 @@ def run_ensembles(ensembles=ENSEMBLES, quick: bool = False, progress: bool = Tru
         if progress:
             print(f"reproduce: {e.label} ({n_members(e, quick)} starts x {len(e.values)} values)", file=sys.stderr)
         ds = sweep(_case(e, quick), {e.axis: list(e.values)}, ensemble=n_members(e, quick), seed=ENSEMBLE_SEED,
-                   progress=progress)
+                   chunk=ensemble_chunk(e, quick), progress=progress)
         out[e.key] = ensemble_summary(ds)
     return out
 

@@ -82,7 +82,13 @@ STATUS_NONFINITE = -1
 STATUS_NOT_OK = -2
 STATUS_UNSTABLE = -3
 CHECKPOINT_FORMAT = 1
-MAX_CHUNK_PER_DEVICE = {"cpu": 64}  # other platforms: 4096
+# Runs per batch and device by default. On the CPU one: a vmapped batch costs more per run than
+# the same runs one by one (XLA's CPU backend gains nothing from batching these small products,
+# and a batch steps until its slowest member). Measured on one core of a 2-core VM: 12 random
+# starts of `rob` (286 kg, 20 mm, 20 s) 159 s in one batch against 124 s one by one; 12 of `da`
+# over 10 s, 67 against 57 s; 16 speeds of `da` over 2 s, 21.3 s either way; a steady sweep of 16
+# clearances, 28 against 24 s. Accelerators batch up to 4096.
+MAX_CHUNK_PER_DEVICE = {"cpu": 1}  # other platforms: 4096
 MEMORY_BUDGET_CPU = 1 << 30  # bytes of saved outputs per device and chunk
 MEMORY_FRACTION_ACCELERATOR = 0.3  # of the device's memory
 
@@ -157,11 +163,13 @@ def _bytes_per_run(case: Case) -> int:
     return 8 * samples * (4 * case.n_nodes + 6 * n_imp + 8)
 
 
-def default_chunk(case: Case, devices=None) -> int:
-    """A chunk size that bounds memory: runs whose saved outputs fit ~1 GiB per CPU device
-    (~30 % of an accelerator's memory), at most 64 per CPU device (4096 elsewhere)."""
+def default_chunk(case: Case, devices=None, max_per_device: int | None = None) -> int:
+    """Runs per chunk: at most `max_per_device` per device (default `MAX_CHUNK_PER_DEVICE`: one
+    per CPU device, 4096 on others), and no more than whose saved outputs fit ~1 GiB per CPU
+    device (~30 % of an accelerator's memory)."""
     devices = list(jax.devices() if devices is None else devices)
     d = devices[0]
+    cap = MAX_CHUNK_PER_DEVICE.get(d.platform, 4096) if max_per_device is None else int(max_per_device)
     if d.platform == "cpu":
         budget = MEMORY_BUDGET_CPU
     else:
@@ -169,7 +177,7 @@ def default_chunk(case: Case, devices=None) -> int:
             budget = int(MEMORY_FRACTION_ACCELERATOR * d.memory_stats()["bytes_limit"])
         except Exception:  # noqa: BLE001  (no memory statistics on this backend)
             budget = 8 << 30
-    per_device = max(1, min(MAX_CHUNK_PER_DEVICE.get(d.platform, 4096), budget // (3 * _bytes_per_run(case))))
+    per_device = max(1, min(cap, budget // (3 * _bytes_per_run(case))))
     return per_device * len(devices)
 
 

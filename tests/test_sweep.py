@@ -346,3 +346,24 @@ def test_steady_method(capsys, tmp_path):
     line = summary_line(ds, out)
     assert f"{int((ds['status'].values != 0).sum()) - n_unstable} failed" in line
     assert (f"{n_unstable} unstable steady states" in line) == (n_unstable > 0)
+
+
+def test_default_chunk_is_one_run_per_cpu_device_and_bounded_by_memory():
+    """On the CPU a sweep runs one run per device and batch (there a vmapped batch costs more per
+    run than single runs; `benchmarks/README.md`); a cap asked for is bounded by the ~1 GiB of
+    saved outputs per CPU device and chunk; reproduce's ensembles each fit in one batch."""
+    from drilljax.reproduce import ENSEMBLES, ensemble_chunk, n_members
+    from drilljax.sweep import MEMORY_BUDGET_CPU, _bytes_per_run, default_chunk
+
+    devices = jax.devices()
+    assert devices[0].platform == "cpu"
+    case = drilljax.load_case("rob")
+    assert default_chunk(case, devices) == len(devices)
+    assert default_chunk(case, devices, max_per_device=8) == 8 * len(devices)
+    # a 60 s window at 1 kHz: ~127 MB of outputs a run, so memory allows 2 per device, not 64
+    wide = drilljax.load_case("rob", ["simulation.duration=60.0", "simulation.window=60.0"])
+    per_device = MEMORY_BUDGET_CPU // (3 * _bytes_per_run(wide))
+    assert 1 <= per_device < 64
+    assert default_chunk(wide, devices, max_per_device=64) == per_device * len(devices)
+    for e in ENSEMBLES:  # the batch the docs' ensemble figures come from
+        assert ensemble_chunk(e) >= n_members(e, False) * len(e.values)
