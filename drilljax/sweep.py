@@ -165,8 +165,8 @@ def _bytes_per_run(case: Case) -> int:
 
 def default_chunk(case: Case, devices=None, max_per_device: int | None = None) -> int:
     """Runs per chunk: at most `max_per_device` per device (default `MAX_CHUNK_PER_DEVICE`: one
-    per CPU device, 4096 on others), and no more than whose saved outputs fit ~1 GiB per CPU
-    device (~30 % of an accelerator's memory)."""
+    per CPU device, 4096 on others), and no more runs per device than fit their saved outputs
+    in ~1 GiB on a CPU (~30 % of an accelerator's memory)."""
     devices = list(jax.devices() if devices is None else devices)
     d = devices[0]
     cap = MAX_CHUNK_PER_DEVICE.get(d.platform, 4096) if max_per_device is None else int(max_per_device)
