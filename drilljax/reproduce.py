@@ -87,7 +87,7 @@ def command(run: Run | Ensemble | SteadyRun | ModalRun, quick: bool = False) -> 
     if isinstance(run, Ensemble):
         values = ",".join(repr(float(v)) for v in run.values)
         argv = ["sweep", run.case, *sets, f"--grid={run.axis}={values}", f"--ensemble={n_members(run, quick)}",
-                f"--seed={ENSEMBLE_SEED}", f"--chunk={ensemble_chunk(run, quick)}", f"--out={run.key}.nc"]
+                f"--seed={ENSEMBLE_SEED}", f"--chunk={ensemble_chunk(_case(run, quick))}", f"--out={run.key}.nc"]
     else:
         start = [] if run.ensemble is None else ["--random-start=0", f"--seed={ENSEMBLE_SEED}"]
         argv = ["simulate", run.case, *sets, *start, f"--out={run.key}"]
@@ -151,12 +151,12 @@ def ensemble_summary(ds) -> dict:
                 members=members, mean=mean, stderr=stderr)
 
 
-def ensemble_chunk(e: Ensemble, quick: bool = False) -> int:
-    """Runs per batch of ensemble `e`: up to `ENSEMBLE_BATCH` per device, as memory allows
-    (`drilljax.sweep.default_chunk`), which puts each of today's ensembles in one batch."""
+def ensemble_chunk(case) -> int:
+    """Runs per batch of an ensemble of `case`: up to `ENSEMBLE_BATCH` per device, as memory
+    allows (`drilljax.sweep.default_chunk`), which puts each of today's ensembles in one batch."""
     from .sweep import default_chunk
 
-    return default_chunk(_case(e, quick), max_per_device=ENSEMBLE_BATCH)
+    return default_chunk(case, max_per_device=ENSEMBLE_BATCH)
 
 
 def run_ensembles(ensembles=ENSEMBLES, quick: bool = False, progress: bool = True) -> dict:
@@ -167,8 +167,9 @@ def run_ensembles(ensembles=ENSEMBLES, quick: bool = False, progress: bool = Tru
     for e in ensembles:
         if progress:
             print(f"reproduce: {e.label} ({n_members(e, quick)} starts x {len(e.values)} values)", file=sys.stderr)
-        ds = sweep(_case(e, quick), {e.axis: list(e.values)}, ensemble=n_members(e, quick), seed=ENSEMBLE_SEED,
-                   chunk=ensemble_chunk(e, quick), progress=progress)
+        case = _case(e, quick)
+        ds = sweep(case, {e.axis: list(e.values)}, ensemble=n_members(e, quick), seed=ENSEMBLE_SEED,
+                   chunk=ensemble_chunk(case), progress=progress)
         out[e.key] = ensemble_summary(ds)
     return out
 

@@ -352,7 +352,7 @@ def test_default_chunk_is_one_run_per_cpu_device_and_bounded_by_memory():
     """On the CPU a sweep runs one run per device and batch (there a vmapped batch costs more per
     run than single runs; `benchmarks/README.md`); a cap asked for is bounded by the ~1 GiB of
     saved outputs per CPU device and chunk; reproduce's ensembles each fit in one batch."""
-    from drilljax.reproduce import ENSEMBLES, ensemble_chunk, n_members
+    from drilljax.reproduce import ENSEMBLES, _case, ensemble_chunk, n_members
     from drilljax.sweep import MEMORY_BUDGET_CPU, _bytes_per_run, default_chunk
 
     devices = jax.devices()
@@ -366,4 +366,4 @@ def test_default_chunk_is_one_run_per_cpu_device_and_bounded_by_memory():
     assert 1 <= per_device < 64
     assert default_chunk(wide, devices, max_per_device=64) == per_device * len(devices)
     for e in ENSEMBLES:  # the batch the docs' ensemble figures come from
-        assert ensemble_chunk(e) >= n_members(e, False) * len(e.values)
+        assert ensemble_chunk(_case(e, False)) >= n_members(e, False) * len(e.values)
