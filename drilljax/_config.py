@@ -19,6 +19,17 @@ them on 2 cores: 4.76 s against 3.79 s with a pool of two). It is left alone if 
 or ``NPROC`` is set already (``PJRT_NPROC`` = the number of cores restores XLA's default), or
 if an accelerator plugin is installed and ``JAX_PLATFORMS`` is not ``cpu``. It only takes
 effect if drilljax is imported before the first JAX computation of the process.
+
+**Equinox's run-time checks.** `eqx.error_if` raises through a callback into Python by default,
+and JAX does not keep a program with callbacks in its persistent compilation cache
+(`drilljax.cache`). Every diffrax solve that saves at given times checks them that way (that they
+are ordered and inside the interval), so no simulation could be cached. drilljax therefore sets
+``EQX_ON_ERROR=nan`` unless it is set already: a check that fails turns its outputs into NaN
+instead of raising. Those two checks are the only ones in `drilljax.simulate`'s program, and
+drilljax builds its output times ordered and inside the run; its solves run with
+``throw=False`` and report failure in their result codes either way. It takes effect only if
+drilljax is imported before equinox; ``EQX_ON_ERROR=raise`` in the environment restores
+raising, and the cache then skips those programs.
 """
 
 import importlib.util
@@ -48,6 +59,7 @@ def _one_thread_cpu_pool() -> bool:
 
 if _one_thread_cpu_pool():
     os.environ["PJRT_NPROC"] = "1"
+os.environ.setdefault("EQX_ON_ERROR", "nan")  # before equinox is imported: programs without callbacks
 
 import jax  # noqa: E402  (after PJRT_NPROC)
 

@@ -10,6 +10,13 @@ import sys
 
 from . import _config  # noqa: F401  (float64)
 
+# `drilljax simulate` shows a progress bar by default only for runs at least this long (s). The bar
+# calls back into Python from the compiled run, and JAX does not cache such a program
+# (`drilljax.cache`), so a short run skips it and loads its compiled program in later calls.
+PROGRESS_MIN_DURATION = 20.0
+CACHE_EPILOG = ("Compiled programs are cached on disk for later calls, in $DRILLJAX_CACHE_DIR or else "
+                "$XDG_CACHE_HOME/drilljax/xla (~/.cache/drilljax/xla); DRILLJAX_CACHE_DIR=off turns the cache off.")
+
 
 class UsageError(Exception):
     """Bad command-line input; reported in one line with exit code 2."""
@@ -53,9 +60,18 @@ def _check_output(path, flag, *, folder: bool):
         raise UsageError(f"{flag}: cannot write in {anc}")
 
 
+def _progress(args, duration: float) -> bool:
+    """Whether `drilljax simulate` shows a progress bar: ``--progress``, or by default on a
+    terminal for runs of `PROGRESS_MIN_DURATION` or more; never with ``--no-progress`` or ``--json``."""
+    if args.no_progress or args.json:
+        return False
+    return args.progress or (sys.stderr.isatty() and duration >= PROGRESS_MIN_DURATION)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="drilljax",
-                description="Drillstring lateral-torsional vibration with impact and torsional dampers.")
+                description="Drillstring lateral-torsional vibration with impact and torsional dampers.",
+                epilog=CACHE_EPILOG)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     c = sub.add_parser("case", help="list or print cases")
@@ -87,13 +103,19 @@ def build_parser() -> argparse.ArgumentParser:
     cb.add_argument("--count", type=int, default=20, help="modes per speed (default 20)")
     cb.add_argument("--json", action="store_true", help="print one JSON object")
     cb.add_argument("--plot", metavar="FILE", help="write the Campbell diagram (PNG)")
-    s = sub.add_parser("simulate", help="nonlinear time simulation (impactors, bit torque, torsional damper)")
+    s = sub.add_parser("simulate", help="nonlinear time simulation (impactors, bit torque, torsional damper)",
+                       epilog=CACHE_EPILOG)
     _case_args(s)
     s.add_argument("--duration", type=float, help="simulated time in s (default: simulation.duration)")
     s.add_argument("--out", metavar="DIR", help="write result.nc, summary.json and case.toml to DIR")
     s.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     s.add_argument("--plot", action="store_true", help="with --out: also write time-series figures")
-    s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    bar = s.add_mutually_exclusive_group()
+    bar.add_argument("--progress", action="store_true",
+                     help="a progress bar (default: on a terminal, for runs of "
+                          f"{PROGRESS_MIN_DURATION:g} s or more; a program with a bar cannot be cached, "
+                          "see DRILLJAX_CACHE_DIR below)")
+    bar.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.add_argument("--random-start", type=int, metavar="I",
                    help="start the impactors from random start I (from 0) of --seed instead of the case's "
                         "start: the I-th member of `drilljax sweep --ensemble N --seed S`; `drilljax reproduce` "
@@ -271,7 +293,7 @@ def cmd_simulate(args):
         seed = 0 if args.seed is None else args.seed
         y0 = case_start(case, start_key(seed, args.random_start))
         start = {"impactors": "random", "index": args.random_start, "seed": seed, "spread": DEFAULT_SPREAD}
-    result = check(simulate(case, y0=y0, progress=not (args.no_progress or args.json)))
+    result = check(simulate(case, y0=y0, progress=_progress(args, float(case.simulation.duration))))
     summ = summary(case, result) | {"start": start}
     if summ["buckled"]:
         print(f"drilljax: warning: the string is buckled under operation.wob = {float(case.operation.wob):g} N "
@@ -342,6 +364,10 @@ def main(argv=None) -> int:
 
     try:
         args = build_parser().parse_args(argv)
+        if args.command != "case":  # everything else compiles
+            from .cache import enable_compilation_cache
+
+            enable_compilation_cache()
         COMMANDS[args.command](args)
         sys.stdout.flush()  # a closed pipe shows here, not in the flush at exit
     except (CaseError, UsageError) as e:

@@ -123,6 +123,7 @@ def time_grid(case: Case, duration: float | None = None, window_only: bool = Fal
     return ts
 
 
+@eqx.filter_jit
 def simulate(case: Case, duration: float | None = None, *, y0: State | None = None, t0: float = 0.0,
              progress: bool = False, adjoint=None, window_only: bool = False) -> Result:
     """Simulate a case from rest (or from `y0`) for `duration` s (default: the case's).
@@ -133,6 +134,10 @@ def simulate(case: Case, duration: float | None = None, *, y0: State | None = No
 
     With ``window_only=True`` outputs are saved over the final window only (all the
     metrics need), which keeps batches (`jax.vmap`) and gradients light.
+
+    Compiled as one program (`equinox.filter_jit`: the case's and `y0`'s arrays are traced, the
+    other arguments are static), model assembly included: called eagerly, the assembly and modal
+    reduction would compile operation by operation, which takes longer than compiling the whole.
 
     **Returns:** a `Result`; check ``result.ok`` (or call `check`) before use.
     """

@@ -6,6 +6,21 @@ import pytest
 jax.config.update("jax_enable_x64", True)
 
 import drilljax  # noqa: E402,F401
+from drilljax.cache import ENV as CACHE_ENV  # noqa: E402
+from drilljax.cache import enable_compilation_cache  # noqa: E402
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compilation_cache(tmp_path_factory):
+    """One persistent compilation cache per test run, shared by its xdist workers and by the
+    command lines the tests start (through ``DRILLJAX_CACHE_DIR``), so that a program compiled
+    once in the run is loaded elsewhere in it. It lives in pytest's folder of the run (pytest
+    keeps the last three), not in the user's cache; ``DRILLJAX_CACHE_DIR`` set by the caller
+    (``off``, or a folder) is kept."""
+    base = tmp_path_factory.getbasetemp()
+    run = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base  # the workers' common folder
+    os.environ.setdefault(CACHE_ENV, str(run / "xla-cache"))
+    return enable_compilation_cache()
 
 
 @pytest.fixture(scope="session")
