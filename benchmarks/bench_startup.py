@@ -26,6 +26,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from importlib.metadata import version
 
 COMMANDS = {
     "simulate": ["simulate", "da", "--duration", "2", "--json"],
@@ -62,9 +63,10 @@ def main():
     ap.add_argument("--commands", nargs="+", choices=tuple(COMMANDS), default=list(COMMANDS))
     args = ap.parse_args()
     taskset = [] if args.pin_core is None else ["taskset", "-c", str(args.pin_core)]
-    print(f"{platform.node()}: {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} CPUs, core {args.pin_core if args.pin_core is not None else 'any'}; "
-          f"python {platform.python_version()}")
+    print(f"{platform.system()} {platform.release()} {platform.machine()}, {os.cpu_count()} CPUs, "
+          f"core {args.pin_core if args.pin_core is not None else 'any'}; python {platform.python_version()}, "
+          f"jax {version('jax')}, jaxlib {version('jaxlib')}, equinox {version('equinox')}, "
+          f"EQX_ON_ERROR={os.environ.get('EQX_ON_ERROR', '(drilljax: nan)')}; CPU device")
     with tempfile.TemporaryDirectory() as tmp:
         calls = iter(range(10**6))
 

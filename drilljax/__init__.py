@@ -10,6 +10,7 @@ from .assembly import axial_tension as axial_tension
 from .assembly import node_depths as node_depths
 from .attached import attach_impactors as attach_impactors
 from .audit import dissipation_audit as dissipation_audit
+from .cache import enable_compilation_cache as enable_compilation_cache
 from .case import Case as Case
 from .case import get as get
 from .case import replace as replace
