@@ -8,12 +8,14 @@ of each way:
 - ``cold``: the first call into an empty cache folder (compiles and stores);
 - ``warm``: later calls with that folder filled (loads instead of compiling).
 
-Then, in fresh processes without the cache, one `simulate` of the same case called as
-drilljax does (`simulate` is one compiled program, `equinox.filter_jit`) and called eagerly
-(``simulate.__wrapped__``: the model assembly and reduction then compile operation by
-operation), each timed from the call to its result.
+Then, in fresh processes without the cache, three library calls as drilljax makes them (each
+one compiled program, `equinox.filter_jit`) and eagerly (``f.__wrapped__``: the model's
+assembly and modal reduction, and Newton's solve, then compile operation by operation), each
+timed from the call to its result: `simulate` of `da` for 2 s, `steady_metrics` of `da` at a
+3 mm clearance, and `dissipation_audit` of `da` over 1 s.
 
     python benchmarks/bench_startup.py --pin-core 1
+    python benchmarks/bench_startup.py --pin-core 1 --commands      # the library calls only
 """
 
 from __future__ import annotations
@@ -34,14 +36,24 @@ COMMANDS = {
     "sweep": ["sweep", "da", "--grid", "impactors.clearance=0.01,0.02", "--duration", "2", "--quiet"],
 }
 
+FUNCTIONS = ("simulate", "steady_metrics", "dissipation_audit")
 IN_PROCESS = r"""
 import sys, time
 import jax, drilljax
+from drilljax.audit import dissipation_audit
 from drilljax.simulate import simulate
-case = drilljax.load_case("da", ["simulation.duration=2.0"])
-f = simulate if sys.argv[1] == "program" else simulate.__wrapped__
+from drilljax.steady import steady_metrics
+name, way = sys.argv[1:]
+f = {"simulate": simulate, "steady_metrics": steady_metrics, "dissipation_audit": dissipation_audit}[name]
+f = f if way == "program" else f.__wrapped__
+if name == "simulate":
+    case, call = drilljax.load_case("da", ["simulation.duration=2.0"]), lambda c: f(c).outputs
+elif name == "steady_metrics":
+    case, call = drilljax.load_case("da", ["impactors.clearance=0.003"]), f
+else:
+    case, call = drilljax.load_case("da"), lambda c: f(c, 1.0)
 t = time.perf_counter()
-jax.block_until_ready(f(case).outputs)
+jax.block_until_ready(call(case))
 print(time.perf_counter() - t)
 """
 
@@ -60,7 +72,10 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=3, help="calls per way and command (default 3)")
     ap.add_argument("--pin-core", type=int, help="run every process on this CPU core (taskset)")
-    ap.add_argument("--commands", nargs="+", choices=tuple(COMMANDS), default=list(COMMANDS))
+    ap.add_argument("--commands", nargs="*", choices=tuple(COMMANDS), default=list(COMMANDS),
+                    help="the commands to time (default all; none: the library calls only)")
+    ap.add_argument("--functions", nargs="*", choices=FUNCTIONS, default=list(FUNCTIONS),
+                    help="the library calls to time (default all)")
     args = ap.parse_args()
     taskset = [] if args.pin_core is None else ["taskset", "-c", str(args.pin_core)]
     print(f"{platform.system()} {platform.release()} {platform.machine()}, {os.cpu_count()} CPUs, "
@@ -87,10 +102,11 @@ def main():
             print(f"  warm {statistics.median(warm):6.2f} s  (median of {args.repeats}); "
                   f"cache {len(os.listdir(cache))} files, {size / 1e6:.2f} MB")
     env = dict(os.environ, DRILLJAX_CACHE_DIR="off")
-    print("simulate da, 2 s, in a fresh process without the cache, from the call to its result:")
-    for way in ("program", "eager"):
-        times = [float(wall(["-c", IN_PROCESS, way], env, taskset)[1]) for _ in range(args.repeats)]
-        print(f"  {way:<8s} {statistics.median(times):6.2f} s  (median of {args.repeats})")
+    for name in args.functions:
+        print(f"{name} in a fresh process without the cache, from the call to its result:")
+        for way in ("program", "eager"):
+            times = [float(wall(["-c", IN_PROCESS, name, way], env, taskset)[1]) for _ in range(args.repeats)]
+            print(f"  {way:<8s} {statistics.median(times):6.2f} s  (median of {args.repeats})")
 
 
 if __name__ == "__main__":

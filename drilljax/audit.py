@@ -18,6 +18,7 @@ so the unbalance keeps its phase and a spin-up is not replayed).
 from __future__ import annotations
 
 import diffrax
+import equinox as eqx
 import jax.numpy as jnp
 
 from .case import Case
@@ -28,6 +29,7 @@ from .simulate import flat_term, integrate
 MECHANISMS = ("mud", "contact", "damper")
 
 
+@eqx.filter_jit
 def dissipation_audit(case: Case, duration: float | None = None, *, y0: State | None = None,
                       t0: float = 0.0) -> dict:
     """Mean dissipated power (W) per mechanism (`MECHANISMS`) over `duration` s (default:
@@ -35,7 +37,8 @@ def dissipation_audit(case: Case, duration: float | None = None, *, y0: State | 
     ``y0=result.final, t0=float(result.ts[-1])``), as jax scalars; also ``total`` (W,
     from the state's ``dissipated`` energy), ``energy_change`` (J), ``final`` (the `State`
     at the end), ``steps`` and ``result`` (the diffrax result code, 0 for success).
-    A pure function of the case: it works under `jax.jit` and `jax.vmap`."""
+    A pure function of the case: it works under `jax.jit` and `jax.vmap`. Compiled as one
+    program (`equinox.filter_jit`), as `drilljax.simulate.simulate` is."""
     sim = case.simulation
     t1 = float(sim.duration if duration is None else check_duration(duration, sim.save_rate, "duration"))
     vf = build_vector_field(case)

@@ -206,8 +206,10 @@ def solve_fixed_point(vf: VectorField, y0: State | None = None, *, rtol: float =
     return FixedPoint(unpack(vf, x), res, converged, max_re, stable, sol.stats["num_steps"], vf.model.nodes)
 
 
+@eqx.filter_jit
 def fixed_point(case: Case, **kwargs) -> FixedPoint:
-    """The synchronous-whirl fixed point of a case (see `solve_fixed_point`)."""
+    """The synchronous-whirl fixed point of a case (see `solve_fixed_point`), compiled as one
+    program (`equinox.filter_jit`; the keyword arguments are static)."""
     return solve_fixed_point(build_vector_field(case), **kwargs)
 
 
@@ -230,11 +232,14 @@ def _contact_fraction(vf: VectorField, f) -> jnp.ndarray:
     return jnp.mean(vf.contact_state(f))
 
 
+@eqx.filter_jit
 def steady_metrics(case: Case, key=None) -> dict:
     """The metrics of `drilljax.objectives.metric_arrays` at the fixed point (a circular
     orbit: peak = RMS radius, bit at the top-drive speed), plus ``ok``, ``stable``,
     ``max_real_eig`` and ``residual``. `key` is accepted for a uniform sweep
-    interface and ignored (the fixed point does not depend on the start)."""
+    interface and ignored (the fixed point does not depend on the start). Compiled as one
+    program (`equinox.filter_jit`): called eagerly, the model assembly and Newton's solve
+    would compile operation by operation, which took twice as long for `da`."""
     del key
     vf = spun_up(build_vector_field(case))
     fp = solve_fixed_point(vf)
