@@ -50,7 +50,8 @@ def test_default_cache_dir_is_under_the_user_cache(monkeypatch, tmp_path):
 
 def test_a_folder_jax_has_is_kept(compilation_cache, tmp_path):
     """The test run's cache (tests/conftest.py) is already set: enabling another keeps it."""
-    assert compilation_cache is not None
+    if compilation_cache is None:
+        pytest.skip("the test run's cache is off (DRILLJAX_CACHE_DIR=off)")
     assert enable_compilation_cache(tmp_path / "other") == Path(jax.config.jax_compilation_cache_dir)
     assert Path(jax.config.jax_compilation_cache_dir) == compilation_cache
     assert not (tmp_path / "other").exists()
