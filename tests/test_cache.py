@@ -82,3 +82,25 @@ def test_drilljax_cache_dir_off_stores_nothing(tmp_path):
     assert "Persistent compilation cache hit" not in p.stderr
     assert "PERSISTENT COMPILATION CACHE MISS" not in p.stderr  # no cache consulted at all
     assert json.loads(p.stdout)
+
+
+@pytest.mark.parametrize("flags, tty, duration, shown", [
+    ((), True, 100.0, True),       # a long run on a terminal
+    ((), True, 10.0, False),       # a short one: no bar, so its program can be cached
+    ((), False, 100.0, False),     # not a terminal
+    (("--progress",), False, 2.0, True),
+    (("--no-progress",), True, 100.0, False),
+    (("--json",), True, 100.0, False),
+])
+def test_simulate_shows_a_progress_bar_for_long_runs_on_a_terminal(monkeypatch, flags, tty, duration, shown):
+    from drilljax import cli
+
+    args = cli.build_parser().parse_args(["simulate", "da", *flags])
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: tty)
+    assert cli._progress(args, duration) is shown
+
+
+def test_progress_and_no_progress_exclude_each_other():
+    from drilljax import cli
+
+    assert cli.main(["simulate", "da", "--progress", "--no-progress"]) == 2
