@@ -9,7 +9,8 @@ of each way:
 - ``warm``: later calls with that folder filled (loads instead of compiling).
 
 Then, in fresh processes without the cache, three library calls as drilljax makes them (each
-one compiled program, `equinox.filter_jit`) and eagerly (``f.__wrapped__``: the model's
+one compiled program, `equinox.filter_jit`) and eagerly (the Python function under the
+``filter_jit``, ``__wrapped__``: the model's
 assembly and modal reduction, and Newton's solve, then compile operation by operation), each
 timed from the call to its result: `simulate` of `da` for 2 s, `steady_metrics` of `da` at a
 3 mm clearance, and `dissipation_audit` of `da` over 1 s.
@@ -45,13 +46,17 @@ from drilljax.simulate import simulate
 from drilljax.steady import steady_metrics
 name, way = sys.argv[1:]
 f = {"simulate": simulate, "steady_metrics": steady_metrics, "dissipation_audit": dissipation_audit}[name]
-f = f if way == "program" else f.__wrapped__
+if way == "eager":  # the compiled cores' Python functions (simulate and the audit wrap theirs)
+    import drilljax.audit, drilljax.simulate
+    f = {"simulate": drilljax.simulate._simulate, "steady_metrics": steady_metrics,
+         "dissipation_audit": drilljax.audit._dissipation_audit}[name].__wrapped__
 if name == "simulate":
-    case, call = drilljax.load_case("da", ["simulation.duration=2.0"]), lambda c: f(c).outputs
+    case = drilljax.load_case("da", ["simulation.duration=2.0"])
+    call = lambda c: f(c, 2.0, y0=None, t0=0.0, progress=False, adjoint=None, window_only=False).outputs
 elif name == "steady_metrics":
     case, call = drilljax.load_case("da", ["impactors.clearance=0.003"]), f
 else:
-    case, call = drilljax.load_case("da"), lambda c: f(c, 1.0)
+    case, call = drilljax.load_case("da"), lambda c: f(c, 1.0, y0=None, t0=0.0)
 t = time.perf_counter()
 jax.block_until_ready(call(case))
 print(time.perf_counter() - t)

@@ -11,7 +11,7 @@ energy each mechanism dissipates (`VectorField.dissipated_powers`):
 It returns their mean powers over the run, the mean of their sum as the state's own
 ``dissipated`` energy records it (``total``, a check on the split), and the change of
 mechanical energy (`VectorField.energy`). It saves the final state only; run it over a short
-span from a settled state (``y0=result.final, t0=float(result.ts[-1])``: the clock carries on,
+span from a settled state (``y0=result.final, t0=result.ts[-1]``: the clock carries on,
 so the unbalance keeps its phase and a spin-up is not replayed).
 """
 
@@ -29,16 +29,22 @@ from .simulate import flat_term, integrate
 MECHANISMS = ("mud", "contact", "damper")
 
 
-@eqx.filter_jit
 def dissipation_audit(case: Case, duration: float | None = None, *, y0: State | None = None,
                       t0: float = 0.0) -> dict:
     """Mean dissipated power (W) per mechanism (`MECHANISMS`) over `duration` s (default:
     the case's) from `y0` at time `t0` (default: the case's start at 0; to audit after a run,
-    ``y0=result.final, t0=float(result.ts[-1])``), as jax scalars; also ``total`` (W,
+    ``y0=result.final, t0=result.ts[-1]``), as jax scalars; also ``total`` (W,
     from the state's ``dissipated`` energy), ``energy_change`` (J), ``final`` (the `State`
     at the end), ``steps`` and ``result`` (the diffrax result code, 0 for success).
     A pure function of the case: it works under `jax.jit` and `jax.vmap`. Compiled as one
-    program (`equinox.filter_jit`), as `drilljax.simulate.simulate` is."""
+    program (`equinox.filter_jit`), as `drilljax.simulate.simulate` is, with the same
+    arguments traced and static."""
+    return _dissipation_audit(case, None if duration is None else float(duration), y0=y0, t0=t0)
+
+
+@eqx.filter_jit
+def _dissipation_audit(case: Case, duration: float | None, *, y0: State | None, t0) -> dict:
+    """`dissipation_audit`, compiled (`duration` a Python float or None)."""
     sim = case.simulation
     t1 = float(sim.duration if duration is None else check_duration(duration, sim.save_rate, "duration"))
     vf = build_vector_field(case)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import warnings
 from pathlib import Path
 
 import jax
@@ -37,11 +38,17 @@ MAX_SIZE_BYTES = 2 << 30
 
 def default_cache_dir() -> Path | None:
     """The folder drilljax caches compiled programs in: ``DRILLJAX_CACHE_DIR`` (None if it is
-    empty or ``off``), else ``$XDG_CACHE_HOME/drilljax/xla``, ``~/.cache/drilljax/xla``."""
+    empty or ``off``), else ``$XDG_CACHE_HOME/drilljax/xla``, ``~/.cache/drilljax/xla`` (None
+    if this user has no home folder)."""
     if ENV in os.environ:
         value = os.environ[ENV].strip()
         return None if value.lower() in OFF else Path(value).expanduser()
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    base = os.environ.get("XDG_CACHE_HOME")
+    if not base:
+        try:
+            base = Path.home() / ".cache"
+        except RuntimeError:  # no HOME and no home directory for this user (e.g. docker --user)
+            return None
     return Path(base) / "drilljax" / "xla"
 
 
@@ -71,4 +78,18 @@ def enable_compilation_cache(directory: str | os.PathLike | None = None) -> Path
     if "JAX_COMPILATION_CACHE_MAX_SIZE" not in os.environ and importlib.util.find_spec("filelock"):
         jax.config.update("jax_compilation_cache_max_size", MAX_SIZE_BYTES)
     jax.config.update("jax_compilation_cache_dir", str(folder))
+    if _equinox_raises():
+        warnings.warn("equinox's run-time checks raise in this process (EQX_ON_ERROR=raise, or equinox was "
+                      "imported before drilljax), so they call back into Python and JAX will not cache "
+                      "simulations", stacklevel=2)
     return folder
+
+
+def _equinox_raises() -> bool:
+    """Whether equinox's checks raise (through a callback) in this process: its mode is read
+    when equinox is imported, so `drilljax._config`'s ``EQX_ON_ERROR=nan`` may have come late."""
+    try:
+        from equinox import _errors
+    except ImportError:  # a future equinox that moved it: nothing to say
+        return False
+    return getattr(_errors, "EQX_ON_ERROR", "nan") in ("raise", "breakpoint")

@@ -123,24 +123,33 @@ def time_grid(case: Case, duration: float | None = None, window_only: bool = Fal
     return ts
 
 
-@eqx.filter_jit
 def simulate(case: Case, duration: float | None = None, *, y0: State | None = None, t0: float = 0.0,
              progress: bool = False, adjoint=None, window_only: bool = False) -> Result:
     """Simulate a case from rest (or from `y0`) for `duration` s (default: the case's).
 
     `y0` is the state at time `t0` (default 0: a start). To continue a run, pass
-    ``y0=result.final, t0=float(result.ts[-1])``: the clock then carries on, so the
+    ``y0=result.final, t0=result.ts[-1]``: the clock then carries on, so the
     unbalance keeps its phase and a spin-up (`operation.spin_up`) is not replayed.
 
     With ``window_only=True`` outputs are saved over the final window only (all the
     metrics need), which keeps batches (`jax.vmap`) and gradients light.
 
-    Compiled as one program (`equinox.filter_jit`: the case's and `y0`'s arrays are traced, the
-    other arguments are static), model assembly included: called eagerly, the assembly and modal
-    reduction would compile operation by operation, which takes longer than compiling the whole.
+    Compiled as one program (`equinox.filter_jit`), model assembly included: called eagerly,
+    the assembly and modal reduction would compile operation by operation, which takes longer
+    than compiling the whole. The case's arrays, `y0` and an array `t0` are traced; `duration`
+    (a number, which sets the output grid) and a Python-float `t0` are static, so each new value
+    of those compiles anew.
 
     **Returns:** a `Result`; check ``result.ok`` (or call `check`) before use.
     """
+    return _simulate(case, None if duration is None else float(duration), y0=y0, t0=t0, progress=progress,
+                     adjoint=adjoint, window_only=window_only)
+
+
+@eqx.filter_jit
+def _simulate(case: Case, duration: float | None, *, y0: State | None, t0, progress: bool, adjoint,
+              window_only: bool) -> Result:
+    """`simulate`, compiled (`simulate` makes `duration` a Python float: it sets the grid)."""
     ts = t0 + time_grid(case, duration, window_only)  # first: an unusable duration fails before any work
     vf = build_vector_field(case)
     y0 = initial_state(vf, case.simulation.start) if y0 is None else y0

@@ -209,7 +209,8 @@ def solve_fixed_point(vf: VectorField, y0: State | None = None, *, rtol: float =
 @eqx.filter_jit
 def fixed_point(case: Case, **kwargs) -> FixedPoint:
     """The synchronous-whirl fixed point of a case (see `solve_fixed_point`), compiled as one
-    program (`equinox.filter_jit`; the keyword arguments are static)."""
+    program (`equinox.filter_jit`; array keyword arguments such as `y0` are traced, the others
+    static)."""
     return solve_fixed_point(build_vector_field(case), **kwargs)
 
 

@@ -8,10 +8,12 @@ import sys
 from pathlib import Path
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 import pytest
 
 import drilljax
-from drilljax.cache import default_cache_dir, enable_compilation_cache
+from drilljax.cache import _equinox_raises, default_cache_dir, enable_compilation_cache
 from drilljax.simulate import simulate
 
 
@@ -23,7 +25,8 @@ def short_da():
 def test_a_simulation_compiles_without_host_callbacks(short_da):
     """JAX does not store a program that calls back into Python. drilljax sets EQX_ON_ERROR=nan
     so that diffrax's checks of the output times need no callback; a progress bar does need one."""
-    assert os.environ["EQX_ON_ERROR"] == "nan"
+    if _equinox_raises():
+        pytest.skip("EQX_ON_ERROR=raise in this run")
     plain = jax.jit(simulate).lower(short_da).as_text()
     assert "callback" not in plain
     with_bar = jax.jit(lambda c: simulate(c, progress=True)).lower(short_da).as_text()
@@ -37,6 +40,25 @@ def test_a_simulation_compiles_without_host_callbacks(short_da):
 def test_default_cache_dir_follows_drilljax_cache_dir(monkeypatch, value, expected):
     monkeypatch.setenv("DRILLJAX_CACHE_DIR", value)
     assert default_cache_dir() == expected
+
+
+def test_duration_may_be_a_numpy_number_and_t0_an_array(short_da):
+    """`simulate` makes `duration` a Python float before its compiled core, which would trace
+    a NumPy scalar (and could not build the output grid from it); an array `t0` is traced."""
+    jax.jit(lambda c: simulate(c, np.float64(2.0))).lower(short_da)
+    lowered = jax.jit(lambda c, t: simulate(c, 2.0, t0=t)).lower(short_da, jnp.asarray(0.5))
+    assert lowered.out_info.ts.shape == (2001,)
+
+
+def test_no_home_folder_means_no_cache(monkeypatch):
+    monkeypatch.delenv("DRILLJAX_CACHE_DIR", raising=False)
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+
+    def no_home():
+        raise RuntimeError("Could not determine home directory.")
+
+    monkeypatch.setattr(Path, "home", staticmethod(no_home))
+    assert default_cache_dir() is None
 
 
 def test_default_cache_dir_is_under_the_user_cache(monkeypatch, tmp_path):
@@ -59,6 +81,7 @@ def test_a_folder_jax_has_is_kept(compilation_cache, tmp_path):
 
 def _cli(cache, *args):
     env = dict(os.environ, DRILLJAX_CACHE_DIR=str(cache), JAX_EXPLAIN_CACHE_MISSES="1", JAX_LOG_COMPILES="1")
+    env.pop("JAX_COMPILATION_CACHE_DIR", None)  # a cache of the caller's would win over DRILLJAX_CACHE_DIR
     p = subprocess.run([sys.executable, "-m", "drilljax.cli", *args], env=env, capture_output=True, text=True,
                        stdin=subprocess.DEVNULL)
     assert p.returncode == 0, p.stderr[-2000:]
@@ -69,11 +92,11 @@ def test_the_command_line_stores_a_run_and_loads_it_in_the_next_process(tmp_path
     cache = tmp_path / "xla"
     args = ("simulate", "da", "--duration", "2", "--json")
     first = _cli(cache, *args)
-    assert "PERSISTENT COMPILATION CACHE MISS for 'jit_simulate'" in first.stderr
-    assert any(f.name.startswith("jit_simulate-") for f in cache.iterdir())
+    assert "PERSISTENT COMPILATION CACHE MISS for 'jit__simulate'" in first.stderr
+    assert any(f.name.startswith("jit__simulate-") for f in cache.iterdir())
     second = _cli(cache, *args)
-    assert "Persistent compilation cache hit for 'jit_simulate'" in second.stderr
-    assert "COMPILATION CACHE MISS for 'jit_simulate'" not in second.stderr
+    assert "Persistent compilation cache hit for 'jit__simulate'" in second.stderr
+    assert "COMPILATION CACHE MISS for 'jit__simulate'" not in second.stderr
     assert json.loads(second.stdout) == json.loads(first.stdout)
 
 
@@ -100,7 +123,8 @@ def test_simulate_shows_a_progress_bar_for_long_runs_on_a_terminal(monkeypatch, 
     assert cli._progress(args, duration) is shown
 
 
-def test_progress_and_no_progress_exclude_each_other():
+def test_progress_and_no_progress_exclude_each_other(capsys):
     from drilljax import cli
 
     assert cli.main(["simulate", "da", "--progress", "--no-progress"]) == 2
+    assert "not allowed with argument --progress" in capsys.readouterr().err
