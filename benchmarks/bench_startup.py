@@ -47,9 +47,10 @@ from drilljax.steady import steady_metrics
 name, way = sys.argv[1:]
 f = {"simulate": simulate, "steady_metrics": steady_metrics, "dissipation_audit": dissipation_audit}[name]
 if way == "eager":  # the compiled cores' Python functions (simulate and the audit wrap theirs)
-    import drilljax.audit, drilljax.simulate
-    f = {"simulate": drilljax.simulate._simulate, "steady_metrics": steady_metrics,
-         "dissipation_audit": drilljax.audit._dissipation_audit}[name].__wrapped__
+    from drilljax.audit import _dissipation_audit
+    from drilljax.simulate import _simulate
+    f = {"simulate": _simulate, "steady_metrics": steady_metrics,
+         "dissipation_audit": _dissipation_audit}[name].__wrapped__
 if name == "simulate":
     case = drilljax.load_case("da", ["simulation.duration=2.0"])
     call = lambda c: f(c, 2.0, y0=None, t0=0.0, progress=False, adjoint=None, window_only=False).outputs

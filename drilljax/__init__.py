@@ -1,7 +1,10 @@
 """drilljax: differentiable simulation of drillstring lateral whirl and torsional stick-slip
 with impact dampers and a torsional damper.
 
-The public API is re-exported here; see the README for a tour.
+The public API is re-exported here; see the README for a tour. A function named like its
+module (`simulate`, `design_gradient`) stands for the function here: ``drilljax.simulate(case)``
+runs a case, ``from drilljax.simulate import time_grid`` reaches the module. Sweeps
+(`drilljax.sweep.sweep`) are not imported here, so that ``import drilljax`` does not load xarray.
 """
 
 from . import _config  # noqa: F401  (enables float64)
@@ -25,6 +28,7 @@ from .elements import element_matrices as element_matrices
 from .gradients import GradientEstimate as GradientEstimate
 from .gradients import ad_gradient as ad_gradient
 from .gradients import spsa as spsa
+from .metrics import summary as summary
 from .modal import Modes as Modes
 from .modal import campbell as campbell
 from .modal import complex_modes as complex_modes
@@ -36,6 +40,10 @@ from .periodic import orbit_gradient as orbit_gradient
 from .periodic import shoot as shoot
 from .reports import critical_speeds_report as critical_speeds_report
 from .reports import modal_analysis as modal_analysis
+from .simulate import Result as Result
+from .simulate import SimulationError as SimulationError
+from .simulate import check as check
+from .simulate import simulate as simulate
 from .steady import fixed_point as fixed_point
 from .steady import steady_gradient as steady_gradient
 from .steady import steady_metrics as steady_metrics

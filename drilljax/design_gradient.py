@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 import jax
@@ -53,17 +54,13 @@ def design_gradient(case_fn: Callable[..., Case], params, objective: Objective, 
     return spsa(_ensemble_objective(case_fn, objective, duration), params, key, sigma=sigma, **spsa_kwargs)
 
 
-_CACHE: dict = {}
-
-
+@functools.lru_cache(maxsize=16)
 def _ensemble_objective(case_fn, objective, duration):
-    """One function object per (case_fn, objective, duration), so `spsa` reuses its compiled batch."""
-    k = (case_fn, objective, duration)
-    if k not in _CACHE:
-        def f(params, prng_key):
-            case = case_fn(params)
-            r = run(case, prng_key, duration=duration)
-            return objective(case, r), r.ok
+    """One function object per (case_fn, objective, duration), so `spsa` reuses its compiled batch
+    (the 16 latest, like `drilljax.autodiff`'s compiled gradients)."""
+    def f(params, prng_key):
+        case = case_fn(params)
+        r = run(case, prng_key, duration=duration)
+        return objective(case, r), r.ok
 
-        _CACHE[k] = f
-    return _CACHE[k]
+    return f

@@ -30,6 +30,7 @@ from .case import Case
 from .contact import contact_stiffness, impact_forces
 from .reduced import ReducedModel, reduce
 from .schema import STARTS
+from .smoothing import safe_norm
 
 CONTACT_REACH = 3.0  # smoothing widths: `VectorField.contact_state`
 
@@ -216,7 +217,7 @@ class VectorField(eqx.Module):
         ``k (0.049 gap_width)^1.5`` (0.6 N for the default steel contact). ``delta > 0`` would
         miss impactors that ride the wall under a light load: their penetration settles
         within the smoothing width, below zero (-0.3 to -0.9 um at 16-35 N in `da` at 3 mm)."""
-        delta = jnp.sqrt(jnp.sum(f.rel_pos**2, -1)) - self.clearance
+        delta = safe_norm(f.rel_pos) - self.clearance
         return (delta > -CONTACT_REACH * self.gap_width).astype(float)
 
     def energy(self, y: State, f: Forces | None = None):
@@ -314,7 +315,7 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
       (`top_drive`) the top drive starts at rest too (twist rate zero).
     - ``"rotating"``: steady rotation at the spin speed, wound up by the mud drag
       and the sliding bit torque at that speed, and whirling on the linear
-      steady-state orbit of the unbalance (`unbalance_orbit`), so that a run
+      steady-state orbit of the unbalance (`synchronous_response`), so that a run
       without impactors starts on its limit orbit instead of exciting the
       string's slow, overdamped pendulum modes; each impactor at the centre of
       its cup, moving laterally with it and spinning with the collar.
@@ -335,7 +336,7 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
         qdt = jnp.zeros_like(qt)
         body = vf.spin
         if start == "rotating":
-            qv, qw, dv, dw = unbalance_orbit(vf, qt)
+            qv, qw, dv, dw = synchronous_response(vf, qt)
         else:
             qv = qw = dv = dw = jnp.zeros(nl)
     elif start == "rest":
@@ -359,19 +360,26 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
     )
 
 
-def unbalance_orbit(vf: VectorField, qt):
-    """Linear steady-state response of the string (no impactors) to the rotating
-    unbalance at t = 0: modal ``(q_v, q_w, dq_v, dq_w)``.
+def synchronous_response(vf: VectorField, qt, phasors=None, added_mass=None):
+    """Linear steady response of the string (no impactors) to its rotating unbalance at t = 0,
+    plus synchronously rotating lateral loads `phasors` (rows,) complex, ``F_y + i F_z`` at
+    t = 0 at each model row, with point masses `added_mass` (rows,) kg turning rigidly with it
+    (their centripetal load): modal ``(q_v, q_w, dq_v, dq_w)`` at t = 0.
 
     Solves the complex synchronous problem ``(Lambda - W^2 + i W C) Q_v + i W^2 g Q_w + k_c Q_w = F``,
-    ``-i W^2 g Q_v - k_c Q_v + (Lambda - W^2 + i W C) Q_w = -i F`` for spin ``W``, with the force
-    phasor at the collar's initial rotation angle.
+    ``-i W^2 g Q_v - k_c Q_v + (Lambda - W^2 + i W C) Q_w = -i F`` for spin ``W``, with the
+    unbalance phasor at the collar's initial rotation angle. With neither `phasors` nor
+    `added_mass` it is the unbalance orbit of the ``rotating`` start.
     """
     m, W, nl = vf.model, vf.spin, vf.n_lat
     D = jnp.diag(m.lam_lat) - W**2 * jnp.eye(nl) + 1j * W * m.c_lat
+    if added_mass is not None:
+        D = D - W**2 * (m.lat_rows.T * added_mass) @ m.lat_rows
     G = 1j * W**2 * m.gyro + m.kc
     A = jnp.block([[D, G], [-G, D]])
     angle0 = (m.tor_rows @ qt)[vf.unbalance_row]
     f = vf.unbalance_me * W**2 * jnp.exp(1j * angle0) * m.lat_rows[vf.unbalance_row]
+    if phasors is not None:
+        f = f + m.lat_rows.T @ phasors
     Q = jnp.linalg.solve(A, jnp.concatenate([f, -1j * f]))
     return jnp.real(Q[:nl]), jnp.real(Q[nl:]), jnp.real(1j * W * Q[:nl]), jnp.real(1j * W * Q[nl:])

@@ -26,6 +26,7 @@ from .assembly import collar_stations
 from .case import Case
 from .modal import RPM
 from .simulate import Result
+from .smoothing import safe_norm
 
 REPORTED_POINTS = ("B", "C", "D")
 
@@ -41,12 +42,6 @@ def window_mask(case: Case, result: Result):
     return result.ts >= result.ts[-1] - case.simulation.window
 
 
-def _norm(v):
-    """``|v|`` over the last axis, with a finite gradient at 0 (double where: e.g. a pinned point)."""
-    v2 = jnp.sum(v**2, -1)
-    return jnp.where(v2 > 0, jnp.sqrt(jnp.where(v2 > 0, v2, 1.0)), 0.0)
-
-
 def _window_peak(case: Case, result: Result, x):
     """Largest value of the series `x` (time first, >= 0) over the final window."""
     return jnp.max(jnp.where(window_mask(case, result), x, 0.0))
@@ -54,7 +49,7 @@ def _window_peak(case: Case, result: Result, x):
 
 def radius(result: Result, row: int):
     """Radial displacement (m) of one node over time."""
-    return _norm(result.outputs["lateral"][:, row])
+    return safe_norm(result.outputs["lateral"][:, row])
 
 
 def amplitude(case: Case, result: Result, point: str):
@@ -80,7 +75,7 @@ def whirl_speed(case: Case, result: Result, point: str):
     """Peak lateral speed (m/s) of a named point over the final window: ``r w`` on a circular
     whirl of radius ``r`` at ``w`` rad/s (the paper's velocity plots, Figs 7-9)."""
     row = point_rows(case, result, (point,))[point]
-    return _window_peak(case, result, _norm(result.outputs["lateral_velocity"][:, row]))
+    return _window_peak(case, result, safe_norm(result.outputs["lateral_velocity"][:, row]))
 
 
 def impactor_stations(case: Case, points=REPORTED_POINTS) -> dict[str, int]:
@@ -97,7 +92,7 @@ def impactor_speed(case: Case, result: Result, point: str):
     """Peak speed (m/s) of the impactor at a named collar point relative to its station over the
     final window (the paper's Fig. 10: the velocity of the impactor with respect to the collar)."""
     i = impactor_stations(case, (point,))[point]
-    return _window_peak(case, result, _norm(result.outputs["impactor_rel_velocity"][:, i]))
+    return _window_peak(case, result, safe_norm(result.outputs["impactor_rel_velocity"][:, i]))
 
 
 def rms_radius(case: Case, result: Result, point: str):

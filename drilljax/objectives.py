@@ -45,7 +45,9 @@ from .simulate import Result, simulate
 
 @dataclass(frozen=True)
 class Objective:
-    """A named objective; ``fn(case, result) -> scalar``."""
+    """A named objective; ``fn(case, result) -> scalar``, or ``fn(case, result, point)`` for one
+    with a `point`. Two objectives made alike compare and hash equal, so that the compiled
+    functions cached on them (`drilljax.autodiff`, `drilljax.design_gradient`) are reused."""
 
     name: str
     unit: str
@@ -54,7 +56,7 @@ class Objective:
     point: str | None = None
 
     def __call__(self, case: Case, result: Result):
-        return self.fn(case, result)
+        return self.fn(case, result) if self.point is None else self.fn(case, result, self.point)
 
 
 def _stick_slip(case, result):
@@ -96,7 +98,7 @@ def objective(name: str, point: str = "D") -> Objective:
     unit, doc = _DOCS[name]
     if name in POINT_OBJECTIVES:
         fn = {"whirl_rms": rms_radius, "whirl_peak": amplitude}[name]
-        return Objective(f"{name}_{point}", unit, f"{doc} ({point})", lambda c, r: fn(c, r, point), point)
+        return Objective(f"{name}_{point}", unit, f"{doc} ({point})", fn, point)
     fn = {"stick_slip": _stick_slip, "bit_speed_range": _bit_range, "contact_force_peak": _contact_peak}[name]
     return Objective(name, unit, doc, fn)
 

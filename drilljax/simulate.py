@@ -136,14 +136,14 @@ def simulate(case: Case, duration: float | None = None, *, y0: State | None = No
 
     Compiled as one program (`equinox.filter_jit`), model assembly included: called eagerly,
     the assembly and modal reduction would compile operation by operation, which takes longer
-    than compiling the whole. The case's arrays, `y0` and an array `t0` are traced; `duration`
-    (a number, which sets the output grid) and a Python-float `t0` are static, so each new value
-    of those compiles anew.
+    than compiling the whole. The case's arrays, `y0` and `t0` (a number is made a float64 array)
+    are traced, so a continuation at any time reuses the program; `duration` (a number, which
+    sets the output grid) is static, so each new value of it compiles anew.
 
     **Returns:** a `Result`; check ``result.ok`` (or call `check`) before use.
     """
-    return _simulate(case, None if duration is None else float(duration), y0=y0, t0=t0, progress=progress,
-                     adjoint=adjoint, window_only=window_only)
+    return _simulate(case, None if duration is None else float(duration), y0=y0, t0=jnp.asarray(t0, float),
+                     progress=progress, adjoint=adjoint, window_only=window_only)
 
 
 @eqx.filter_jit

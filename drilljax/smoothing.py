@@ -27,3 +27,10 @@ def smooth_ramp(x, width):
     exponentially small tail for ``x << -width``).
     """
     return width * jax.nn.softplus(x / width)
+
+
+def safe_norm(v):
+    """``|v|`` over the last axis, with a finite gradient (0) at ``v = 0`` (double ``where``:
+    e.g. a pinned point, an impactor at its cup's centre). Not a smoothing: exact everywhere."""
+    v2 = jnp.sum(v**2, -1)
+    return jnp.where(v2 > 0, jnp.sqrt(jnp.where(v2 > 0, v2, 1.0)), 0.0)

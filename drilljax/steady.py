@@ -34,8 +34,9 @@ import jax.numpy as jnp
 import optimistix as optx
 
 from .case import Case
-from .dynamics import State, VectorField, build_vector_field, initial_state, spun_up
+from .dynamics import State, VectorField, build_vector_field, initial_state, spun_up, synchronous_response
 from .metrics import REPORTED_POINTS, stick_slip_flag
+from .smoothing import safe_norm
 
 SPIN_RELAXATION = 1e-3  # 1/s
 
@@ -94,23 +95,6 @@ def residual(x, vf: VectorField):
               imp_pos=dy.imp_pos - vf.spin * turn.imp_pos, imp_vel=dy.imp_vel - vf.spin * turn.imp_vel,
               imp_spin=spin_res, damper_speed=damper_res, dissipated=jnp.zeros(()))
     return pack(r)
-
-
-def synchronous_response(vf: VectorField, qt, phasors, added_mass=None):
-    """Linear steady response of the string to its unbalance plus synchronously rotating
-    lateral loads `phasors` (rows,) complex, ``F_y + i F_z`` at t = 0 at each model row,
-    with point masses `added_mass` (rows,) kg turning rigidly with it (their centripetal
-    load). Returns modal ``(q_v, q_w, dq_v, dq_w)`` at t = 0."""
-    m, W, nl = vf.model, vf.spin, vf.n_lat
-    D = jnp.diag(m.lam_lat) - W**2 * jnp.eye(nl) + 1j * W * m.c_lat
-    if added_mass is not None:
-        D = D - W**2 * (m.lat_rows.T * added_mass) @ m.lat_rows
-    G = 1j * W**2 * m.gyro + m.kc
-    A = jnp.block([[D, G], [-G, D]])
-    angle0 = (m.tor_rows @ qt)[vf.unbalance_row]
-    f = vf.unbalance_me * W**2 * jnp.exp(1j * angle0) * m.lat_rows[vf.unbalance_row] + m.lat_rows.T @ phasors
-    Q = jnp.linalg.solve(A, jnp.concatenate([f, -1j * f]))
-    return jnp.real(Q[:nl]), jnp.real(Q[nl:]), jnp.real(1j * W * Q[:nl]), jnp.real(1j * W * Q[nl:])
 
 
 def initial_guess(vf: VectorField, iterations: int = 6) -> State:
@@ -214,16 +198,11 @@ def fixed_point(case: Case, **kwargs) -> FixedPoint:
     return solve_fixed_point(build_vector_field(case), **kwargs)
 
 
-def _radius(p):
-    r2 = jnp.sum(p**2, -1)
-    return jnp.where(r2 > 0, jnp.sqrt(jnp.where(r2 > 0, r2, 1.0)), 0.0)
-
-
 def steady_amplitude(case: Case, fp: FixedPoint, point: str):
     """Whirl radius (m) of a named point on the fixed point's circular orbit."""
     vf = build_vector_field(case)
     rows = {n: i for i, n in enumerate(fp.nodes)}
-    return _radius(fp.lateral(vf)[rows[case.node(point)]])
+    return safe_norm(fp.lateral(vf)[rows[case.node(point)]])
 
 
 def _contact_fraction(vf: VectorField, f) -> jnp.ndarray:
@@ -249,7 +228,7 @@ def steady_metrics(case: Case, key=None) -> dict:
     out = {}
     for p in REPORTED_POINTS:
         if p in dict(case.points) and case.node(p) in rows:
-            out[f"amplitude_{p}"] = out[f"rms_{p}"] = _radius(pos[rows[case.node(p)]])
+            out[f"amplitude_{p}"] = out[f"rms_{p}"] = safe_norm(pos[rows[case.node(p)]])
     f = vf.forces(0.0, fp.state)
     normal = f.contact["normal_force"]
     out.update(bit_speed_min=f.bit_speed, bit_speed_max=f.bit_speed, bit_speed_mean=f.bit_speed,

@@ -100,18 +100,11 @@ def transient(case: Case, key=None) -> dict:
     return metric_arrays(case, run(case, key))
 
 
-def _steady_metrics():
-    try:
-        from .steady import steady_metrics
-    except ImportError:
-        raise SweepError("--method steady: drilljax.steady.steady_metrics is not available yet; "
-                         "use --method transient") from None
-    return steady_metrics
-
-
 def steady(case: Case, key=None) -> dict:
     """Metrics of the steady state (``drilljax.steady.steady_metrics``); `key` is not used."""
-    return _steady_metrics()(case)
+    from .steady import steady_metrics
+
+    return steady_metrics(case)
 
 
 METHODS: dict[str, Callable] = {"transient": transient, "steady": steady}
@@ -121,8 +114,6 @@ RANDOM_START = {"transient": True, "steady": False}  # whether an ensemble means
 def _check_method(method: str) -> Callable:
     if method not in METHODS:
         raise SweepError(f"--method: unknown method {method!r}; choose from {', '.join(METHODS)}")
-    if method == "steady":
-        _steady_metrics()
     return METHODS[method]
 
 

@@ -50,6 +50,21 @@ def test_duration_may_be_a_numpy_number_and_t0_an_array(short_da):
     assert lowered.out_info.ts.shape == (2001,)
 
 
+def test_a_number_t0_is_traced_so_continuations_share_one_program():
+    """`simulate(..., t0=float(...))` in a loop must not compile once per value: the wrapper makes
+    a number `t0` an array before the compiled core. Counted by the core's jit cache."""
+    from drilljax.simulate import _simulate
+
+    case = drilljax.load_case("da", ["impactors.enabled=false", "simulation.lateral_modes=4",
+                                     "simulation.torsional_modes=2"])
+    sizes = []
+    for t0 in (0.1, 0.2, np.float64(0.3)):
+        res = simulate(case, 0.01, t0=t0)
+        assert float(res.ts[0]) == pytest.approx(float(t0)) and float(res.ts[-1]) == pytest.approx(t0 + 0.01)
+        sizes.append(_simulate._cached._cache_size())
+    assert sizes[1] == sizes[0] and sizes[2] == sizes[0], sizes
+
+
 def test_no_home_folder_means_no_cache(monkeypatch):
     monkeypatch.delenv("DRILLJAX_CACHE_DIR", raising=False)
     monkeypatch.delenv("XDG_CACHE_HOME", raising=False)

@@ -16,3 +16,18 @@ def test_every_issue_key_is_documented():
                 "mass", "inertia", "damping", "condition", "rpm", "wob", "model", "static_torque", "sliding_ratio",
                 "stribeck_lambda", "kxy", "eccentricity", "gravity"):
         assert f"`{key}`" in text, key
+
+
+def test_readme_python_names_exist():
+    """Every ``drilljax.NAME`` the README's Python examples call is in the public API."""
+    import re
+
+    import drilljax
+
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    names = {m for b in blocks for m in re.findall(r"\bdrilljax\.([A-Za-z_]\w*)", b)}
+    assert {"simulate", "summary", "check", "steady_metrics", "design_gradient", "objective"} <= names
+    missing = sorted(n for n in names if not hasattr(drilljax, n))
+    assert not missing, missing
+    assert callable(drilljax.simulate) and callable(drilljax.design_gradient)  # the functions, not their modules

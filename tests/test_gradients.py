@@ -241,3 +241,21 @@ def test_ad_guard_trips_on_the_full_da_transient():
     for seed in range(2):
         e = ad_gradient(case_fn, objectives.objective("whirl_rms", "D"), z, key=jax.random.PRNGKey(seed))
         assert e.ok and e.flagged and "tangent growth" in e.reason, (seed, e.growth)
+
+
+def test_objectives_made_alike_share_their_compiled_functions():
+    """An objective is a cache key (`autodiff._ad_fns`, `design_gradient._ensemble_objective`):
+    two made alike must compare and hash equal, or every call would trace and compile anew."""
+    from drilljax import autodiff
+    from drilljax.design_gradient import _ensemble_objective
+
+    a, b = objectives.objective("whirl_rms", "D"), objectives.objective("whirl_rms", "D")
+    assert a == b and hash(a) == hash(b)
+    assert a != objectives.objective("whirl_rms", "B") and a != objectives.objective("whirl_peak", "D")
+    assert objectives.objective("stick_slip") == objectives.objective("stick_slip")
+
+    def case_fn(p):
+        return p
+
+    assert autodiff._ad_fns(case_fn, a, 0.5, 0.5) is autodiff._ad_fns(case_fn, b, 0.5, 0.5)
+    assert _ensemble_objective(case_fn, a, 0.5) is _ensemble_objective(case_fn, b, 0.5)
