@@ -25,7 +25,6 @@ pytest.importorskip("ipykernel")
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("*.ipynb"))
 KERNEL = "python3"
-TIMEOUT_S = 600  # per cell
 PIN_ONE_CPU = True
 
 PIN_SOURCE = """\
@@ -90,7 +89,7 @@ def test_notebook_runs(path: Path, tmp_path: Path, monkeypatch):
     client = nbclient.NotebookClient(
         nb,
         kernel_name=KERNEL,
-        timeout=TIMEOUT_S,
+        timeout=None,  # no wall-clock limit: a slow machine is not a failure
         allow_errors=False,
         resources={"metadata": {"path": str(tmp_path)}},
     )

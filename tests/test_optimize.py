@@ -38,9 +38,9 @@ def common():
     return mod
 
 
-def run_script(name, *args, timeout=None):
+def run_script(name, *args):
     return subprocess.run([sys.executable, str(OPT / f"{name}.py"), *args], cwd=ROOT, capture_output=True,
-                          text=True, timeout=timeout)
+                          text=True)
 
 
 # --- bad input ------------------------------------------------------------------------------------

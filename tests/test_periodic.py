@@ -58,4 +58,5 @@ def test_orbit_gradient_matches_central_differences(cycle):
 
     h = 1e-3
     fd = (at(0.02 + h) - at(0.02 - h)) / (2 * h)
-    assert float(g["x"]) == pytest.approx(fd, rel=0.02)
+    # measured 6.4e-4 apart, 1.6e-4 at h / 2: the difference quotient's own O(h^2) error
+    assert float(g["x"]) == pytest.approx(fd, rel=2e-3)

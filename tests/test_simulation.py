@@ -89,7 +89,7 @@ def test_energy_conserved_over_many_impacts():
 
 
 def test_energy_lost_equals_dissipated_work():
-    vf, y0 = _kicked(CONSERVATIVE[1:2] + CONSERVATIVE[3:] + ["operation.rpm=0.0"])  # mud damping on in the pipe
+    vf, y0 = _kicked(CONSERVATIVE[1:2] + CONSERVATIVE[3:] + ["operation.rpm=0.0"])  # mud damping on in the collar
     E, D, impacts = _run(vf, y0, 1e-8)
     assert impacts > 20
     assert E[-1] < 0.8 * E[0]  # the run really dissipates
@@ -148,9 +148,10 @@ def test_power_balance_counts_the_cross_coupled_stiffness():
 
 @pytest.fixture(scope="module")
 def coulomb_runs():
-    """DA, Coulomb bit, impactors off, with and without the torsional damper (8 s from rest)."""
+    """DA, Coulomb bit, impactors off, with and without the torsional damper (mu_A = 0.002, the
+    issue's value; 8 s from rest)."""
     out = {}
-    for key, extra in (("none", ["torsional_damper.enabled=false"]), ("damper", [])):
+    for key, extra in (("none", ["torsional_damper.enabled=false"]), ("damper", ["torsional_damper.friction=0.002"])):
         case = drilljax.load_case("da", ["impactors.enabled=false", "simulation.duration=8.0"] + extra)
         out[key] = summary(case, simulate(case))
     return out
@@ -239,13 +240,15 @@ def _smooth_metric(case):
 
 # Each gradient is checked at a finite-difference step the smoothing resolves: the contact-onset
 # width is raised to 0.1 mm so that h = 8 um lies well inside it (at the default 1 um width a
-# step of 8 um straddles the kink and the difference quotient measures something else).
+# step of 8 um straddles the kink and the difference quotient measures something else). The
+# clearance is 2 mm so that the impactors strike within the 0.1 s (they move at most 4.7 mm from
+# their cups' centres in that time): measured AD against differences 4e-6 apart, peak contact
+# force 663 N; the damper inertia's 2e-6 apart.
 GRAD_CASES = [
-    ("impactors.clearance", 0.008, 8e-6, 2e-2, 0.1,
+    ("impactors.clearance", 0.002, 8e-6, 1e-4, 0.1,
      ["smoothing.gap=1e-4", "smoothing.sliding_speed=0.1"]),
-    pytest.param("torsional_damper.inertia", 0.4, 4e-4, 1e-4, 0.3,
-                 # ~35 s; the clearance case keeps a transient gradient in the fast suite
-                 ["impactors.enabled=false", "simulation.start='rest'"], marks=pytest.mark.slow),
+    ("torsional_damper.inertia", 0.4, 4e-4, 1e-4, 0.3,
+     ["impactors.enabled=false", "simulation.start='rest'"]),
 ]
 
 
@@ -255,8 +258,11 @@ def test_grad_matches_finite_differences(key, x0, h, rel, T, extra):
     f = jax.jit(lambda x: _smooth_metric(drilljax.replace(case, key, x)))
     g = float(jax.grad(f)(x0))
     fd = float((f(x0 + h) - f(x0 - h)) / (2 * h))
-    assert np.isfinite(g) and g != 0.0
-    assert g == pytest.approx(fd, rel=rel)
+    assert np.isfinite(g) and abs(fd * x0) > 1e-3 * abs(float(f(x0)))  # the metric depends on the key
+    assert g == pytest.approx(fd, rel=rel, abs=0.0)
+    if key.startswith("impactors."):  # the gradient runs through impacts, not free flight
+        res = simulate(drilljax.replace(case, key, x0))
+        assert float(jnp.max(res.outputs["contact_force"])) > 100.0
 
 
 def test_results_file_reproduces_the_run(tmp_path):
@@ -489,6 +495,26 @@ def test_convergence_under_refinement():
 
     rows = study("rob", ["simulation.duration=6.0", "simulation.window=2.0"])
     assert len(rows) == 9
+    for r in rows[1:]:
+        assert r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
+
+
+def test_convergence_of_the_torsion_under_refinement():
+    """DA with the torsional damper on a Coulomb bit (impactors off, which the ROB study above
+    refines): every metric moves by less than 1 % under a 10x tolerance, the drill pipe's mesh
+    doubled, 1.5x the lateral and torsional modes, and the damper-support sign and Coulomb
+    decay widths halved (measured: at most 0.35 %, the Coulomb decay). The top drive spins up over 1 s: from the
+    sudden start the velocity step launches a torsional wave front that the mesh resolves only
+    to its element size, and the transient's bit-speed extremes then move by 1-3 % per mesh
+    doubling (docs/assumptions.md, Convergence)."""
+    from drilljax.convergence import study
+
+    which = ("rtol / 10", "pipe mesh x 2", "lateral modes x 1.5", "torsional modes x 1.5",
+             "smoothing.angular_speed / 2", "smoothing.coulomb_decay / 2")
+    rows = study("da", ["impactors.enabled=false", "operation.spin_up=1.0", "simulation.duration=6.0",
+                        "simulation.window=2.0"], which=which)
+    assert [r["refinement"] for r in rows[1:]] == list(which)
+    assert set(rows[0]["metrics"]) >= {"amplitude D (mm)", "bit rpm min", "bit rpm max"}
     for r in rows[1:]:
         assert r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
 

@@ -88,7 +88,7 @@ def test_implicit_gradient_matches_central_differences(riding, key, x0, h):
     g = float(jax.jit(jax.grad(lambda x: steady_metrics(dj.replace(riding, key, x))["rms_D"]))(x0))
     fd = _central(f, x0, h)
     assert abs(fd) > 0
-    assert g == pytest.approx(fd, rel=0.02)
+    assert g == pytest.approx(fd, rel=1e-4)  # measured 5e-7 (clearance), 2e-5 (rpm), 2e-6 (eccentricity)
 
 
 def test_implicit_gradient_over_impactor_masses(riding):
@@ -103,7 +103,7 @@ def test_implicit_gradient_over_impactor_masses(riding):
     for i in (0, 4, 8):
         e = jnp.zeros(9).at[i].set(0.05)
         fd = (float(f(base.masses + e)) - float(f(base.masses - e))) / 0.1
-        assert g[i] == pytest.approx(fd, rel=0.02)
+        assert g[i] == pytest.approx(fd, rel=1e-4)  # measured 2e-8 to 4e-7
 
 
 def test_steady_metrics_vmap_equals_loop(riding, metrics_fn):
