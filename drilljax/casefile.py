@@ -91,6 +91,14 @@ def apply_override(raw: dict, assignment: str) -> dict:
     parts = key.split(".")
     spec = _schema_at(parts)
     if not isinstance(spec, Key):
+        if parts[0] in ARRAY_TABLES:
+            raise CaseError(f"{key}: an array of tables cannot be set with --set; write [[{parts[0]}]] "
+                            "in a case file (drilljax case show CASE > my.toml)")
+        if parts[0] in NAMED_TABLES and len(parts) >= 2 and parts[1] not in raw.get(parts[0], {}):
+            raise CaseError(f"{key}: the case has no {parts[0][:-1]} named {parts[1]!r}; a new one cannot be "
+                            f"made with --set: write [{parts[0]}.{parts[1]}] in a case file")
+        if isinstance(spec, dict):
+            raise CaseError(f"{key}: a table, not a value: set one of its keys ({key}.KEY=VALUE)")
         raise CaseError(f"{key}: unknown key")
     try:
         value = tomllib.loads(f"v = {text}")["v"]

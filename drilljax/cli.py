@@ -58,6 +58,12 @@ def _check_output(path, flag, *, folder: bool):
         raise UsageError(f"{flag}: {anc} is not a folder, so {p} cannot be created")
     if not os.access(anc, os.W_OK | os.X_OK):
         raise UsageError(f"{flag}: cannot write in {anc}")
+    import tempfile
+
+    try:  # permissions do not tell everything (root, read-only or virtual file systems): try it
+        os.rmdir(tempfile.mkdtemp(prefix=".drilljax-probe-", dir=anc))
+    except OSError as e:
+        raise UsageError(f"{flag}: cannot create {p} in {anc} ({e.strerror})") from None
 
 
 def _progress(args, duration: float) -> bool:

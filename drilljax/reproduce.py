@@ -49,8 +49,9 @@ from .simulate import check, simulate
 QUICK_DURATION = 3.0
 QUICK_NOTE = (f"`--quick`: every run lasts {QUICK_DURATION:g} s and every ensemble has 2-4 starts, so this table "
               "checks that the pipeline works, not the physics: runs the paper shows settled after 10-100 s (the ROB "
-              "whirl, the 1.2 km string, its spin-up) are read before they settle. The verdicts are those of "
-              "`drilljax reproduce` without `--quick`.")
+              "whirl, the 1.2 km string, its spin-up) are read before they settle. The verdicts below are judged "
+              "as a full run's are, on these short runs; the ones that count come from `drilljax reproduce` "
+              "without `--quick`.")
 CONFIDENCE = 0.95
 # Runs per vmapped batch of an ensemble and device. A sweep's CPU default is one run per batch,
 # which is faster there; reproduce keeps batching each ensemble whole, as it always has, so that

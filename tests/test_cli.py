@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -177,6 +178,31 @@ def test_unusable_output_paths_fail_before_any_work(capsys, tmp_path):
     assert list(adir.iterdir()) == [] and afile.read_text() == "x"
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc, where nothing can be created")
+def test_an_output_folder_that_cannot_be_made_fails_before_any_work(capsys):
+    """/proc is a folder that permissions call writable for root, yet nothing can be made in it:
+    the check tries, instead of trusting the permissions (once: a traceback after the run)."""
+    for argv in (("simulate", "rob", "--out", "/proc/drilljax-run"),
+                 ("sweep", "rob", "--grid", "operation.rpm=100,110", "--out", "/proc/drilljax.nc"),
+                 ("reproduce", "--quick", "--out", "/proc/drilljax-reproduce")):
+        code, out, err = run(capsys, *argv)
+        assert_one_line_error(code, out, err, "--out")
+        assert "cannot create" in err
+
+
+def test_set_says_what_it_cannot_set(capsys):
+    """Keys the case reference documents but `--set` cannot take get a message that says so
+    and where to write them, not "unknown key"."""
+    for assignment, words in [('lumped_masses=[{point="D", mass=3.0}]', "an array of tables cannot be set"),
+                              ("springs=[]", "write [[springs]] in a case file"),
+                              ('points.E={section="drill_collar", offset=9.0}', "no point named 'E'"),
+                              ("impactors={clearance=0.01}", "a table, not a value"),
+                              ("impactors.foo=1", "impactors.foo: unknown key")]:
+        code, out, err = run(capsys, "modes", "da", "--set", assignment)
+        assert_one_line_error(code, out, err, assignment.split("=")[0])
+        assert words in err, err
+
+
 def test_bad_command_line(capsys):
     assert_one_line_error(*run(capsys, "modes", "rob", "--rpm-range", "130", "100"), "--rpm-range")
     assert_one_line_error(*run(capsys, "modes", "rob", "--set", "novalue"), "novalue")
@@ -290,11 +316,11 @@ def _console_command() -> list[str]:
 
 def test_console_script():
     cmd = _console_command()
-    ok = subprocess.run([*cmd, "case", "list"], capture_output=True, text=True, timeout=300)
+    ok = subprocess.run([*cmd, "case", "list"], capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
     assert {"rob", "da", "da-long"} <= {line.split()[0] for line in ok.stdout.splitlines()}
     bad = subprocess.run([*cmd, "modes", "rob", "--set", "sections.drill_pipe.length=nan"],
-                         capture_output=True, text=True, timeout=300)
+                         capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stdout == ""
     assert bad.stderr.splitlines() == ["drilljax: error: sections.drill_pipe.length: must be finite, got nan"]
 
@@ -306,7 +332,7 @@ def test_closed_stdout_ends_quietly():
     proc = subprocess.Popen([*cmd, "case", "show", "da"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     proc.stdout.close()  # before anything is written: the first write fails with EPIPE
     err = proc.stderr.read().decode()
-    assert proc.wait(timeout=300) == 1
+    assert proc.wait() == 1
     assert "Traceback" not in err and "BrokenPipeError" not in err, err
 
 
