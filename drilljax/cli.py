@@ -81,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     c = sub.add_parser("case", help="list or print cases")
-    csub = c.add_subparsers(dest="case_command", required=True, parser_class=_Parser)
+    csub = c.add_subparsers(dest="case_command", metavar="{list,show}", required=True, parser_class=_Parser)
     csub.add_parser("list", help="list the built-in cases")
     show = csub.add_parser("show", help="print a case, defaults filled in, as TOML")
     _case_args(show)
@@ -219,8 +219,12 @@ def cmd_modes(args):
         print(f"{i:3d} {e['frequency_hz']:10.4f} {e['eigenvalue'][0]:10.4f} {e['eigenvalue'][1]:11.4f} "
               f"{e['damping_ratio']:8.4f}  {kind}" + ("  UNSTABLE" if e["unstable"] else ""))
     ls = res["least_stable"]
+    from .reports import UNSTABLE_TOL
+
+    undamped = abs(ls["eigenvalue"][0]) <= UNSTABLE_TOL * abs(complex(*ls["eigenvalue"]))
     print(f"least stable root: re {ls['eigenvalue'][0]:+.4f} 1/s, im {ls['eigenvalue'][1]:.4f} rad/s"
           + ("" if ls["oscillatory"] else " (not oscillatory: a divergence if re > 0)")
+          + (" (undamped: re is round-off, e.g. a mode no damping reaches)" if undamped else "")
           + (": stable" if ls["stable"] else ": UNSTABLE"))
     so = res["slowest_overdamped"]
     if so is not None:
@@ -306,6 +310,11 @@ def cmd_simulate(args):
               f"(lowest non-rotating lateral eigenvalue {summ['lowest_lateral_eigenvalue']:.3g} rad^2/s^2 < 0): "
               "its lateral motion diverges, and drilljax models no borehole wall to stop it; "
               "`drilljax modes` reports the divergence rate", file=sys.stderr)
+    window_start = float(case.simulation.duration - case.simulation.window)
+    if window_start < case.operation.spin_up:
+        print(f"drilljax: warning: the metrics' window ({window_start:g}-{float(case.simulation.duration):g} s) "
+              f"starts before the top drive's spin-up ends (operation.spin_up = {case.operation.spin_up:g} s), "
+              "so they read the spin-up, not the drilling: run longer (--duration)", file=sys.stderr)
     if args.out:
         from .plots import simulation_overview
         from .results import save_dataset, to_dataset, write_atomic
@@ -322,7 +331,7 @@ def cmd_simulate(args):
         return
     amp = ", ".join(f"{p} {a:.2f} mm" for p, a in summ["amplitude_mm"].items())
     b = summ["bit_rpm"]
-    print(f"{case.name}: whirl amplitude {amp}; bit {b['min']:.1f}-{b['max']:.1f} rpm (mean {b['mean']:.1f}); "
+    print(f"{case.name}: whirl amplitude {amp}; bit {b['min']:.1f} to {b['max']:.1f} rpm (mean {b['mean']:.1f}); "
           f"stick-slip {'yes' if summ['stick_slip'] else 'no'}; {summ['impacts']} impacts; {summ['steps']} steps")
 
 

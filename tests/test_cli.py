@@ -130,6 +130,19 @@ def test_invalid_case_file(capsys, tmp_path):
     assert_one_line_error(*run(capsys, "case", "show", str(path)), "sections.drill_collar.elements")
 
 
+def test_a_window_inside_the_spin_up_is_warned_about(capsys):
+    """Metrics read over a window that starts before the top drive is up to speed describe the
+    spin-up: `drilljax simulate` says so on stderr (and still prints its JSON)."""
+    base = ("simulate", "da", "--set", "impactors.enabled=false", "--set", "simulation.lateral_modes=4",
+            "--set", "simulation.torsional_modes=2", "--json", "--no-progress")
+    rc, out, err = run(capsys, *base, "--set", "operation.spin_up=1.0", "--duration", "0.5")
+    assert rc == 0 and json.loads(out)["steps"] > 0
+    assert "warning: the metrics' window (0-0.5 s) starts before the top drive's spin-up ends" in err
+    rc, out, err = run(capsys, *base, "--set", "operation.spin_up=0.2", "--duration", "0.5",
+                       "--set", "simulation.window=0.2")
+    assert rc == 0 and "spin-up" not in err
+
+
 def test_a_buckled_string_is_reported_unstable(capsys):
     """At 40 kN on bit the drill pipe of `da` is compressed past buckling (a negative lateral
     eigenvalue of the non-rotating string). Its root is real and positive, a divergence, which
@@ -204,6 +217,7 @@ def test_set_says_what_it_cannot_set(capsys):
 
 
 def test_bad_command_line(capsys):
+    assert_one_line_error(*run(capsys, "case"), "{list,show}")  # the choices, not an internal name
     assert_one_line_error(*run(capsys, "modes", "rob", "--rpm-range", "130", "100"), "--rpm-range")
     assert_one_line_error(*run(capsys, "modes", "rob", "--set", "novalue"), "novalue")
     assert_one_line_error(*run(capsys, "modes", "rob", "--count", "0"), "--count")
