@@ -176,12 +176,39 @@ def impacts(result: Result):
     return jnp.sum(_onsets(c))
 
 
+# What `summary` (and so `drilljax simulate --json` and its summary.json) reports: key -> (unit,
+# meaning). Per-point entries are objects keyed by point name (B, C, D, ...). "window": the
+# final `simulation.window` seconds of the run.
+SUMMARY_FIELDS = {
+    "amplitude_mm": ("mm", "per point: whirl amplitude, the largest radial displacement over the window"),
+    "rms_mm": ("mm", "per point: RMS radial displacement over the window"),
+    "whirl_speed_mm_s": ("mm/s", "per point: largest lateral speed over the window"),
+    "whirl_growth_per_s": ("1/s", "per point: ln(amplitude over the window / over the window before) / window; "
+                                  "only where the run holds two windows"),
+    "impactor_speed_mm_s": ("mm/s", "per collar point with an impactor: its largest speed relative to the collar "
+                                    "over the window"),
+    "bit_rpm": ("rpm", "bit speed over the window: min, max, mean"),
+    "stick_slip": ("-", "true where the bit speed leaves simulation.stick_threshold to "
+                        "simulation.overspeed_threshold times the top-drive speed over the window"),
+    "impacts": ("-", "contact onsets over the whole run, all impactors"),
+    "impact_rate": ("1/s", "contact onsets per impactor and second over the window"),
+    "contact_fraction": ("-", "share of impactor samples in contact over the window"),
+    "impact_speed": ("m/s", "mean approach speed of the impactors at the window's contact onsets"),
+    "peak_contact_force_n": ("N", "largest impactor normal force over the run"),
+    "steps": ("-", "solver steps"),
+    "ok": ("-", "true where the solve succeeded"),
+    "buckled": ("-", "true where the string is statically unstable under its axial load"),
+    "lowest_lateral_eigenvalue": ("rad^2/s^2", "lowest eigenvalue of the non-rotating lateral model (< 0: buckled)"),
+}
+
+
 def summary(case: Case, result: Result) -> dict:
     """JSON-ready summary (host values): amplitudes (mm), whirl speeds (mm/s), whirl growth rates
     (1/s, from the window before the final one to the final one, where the run holds both), the speeds of the
     impactors at the named collar points relative to the collar (mm/s), bit speed (rpm), stick-slip, impacts,
     impact rate (1/s per impactor), contact fraction, impact speed (m/s), and whether the string is buckled
-    (`Result.buckled`: its lateral motion then diverges, whatever the dampers)."""
+    (`Result.buckled`: its lateral motion then diverges, whatever the dampers); `SUMMARY_FIELDS`
+    gives each key's unit and meaning."""
     stats = bit_speed_stats(case, result)
     lo, hi, mean = (float(x) / RPM for x in stats)
     rows = point_rows(case, result)

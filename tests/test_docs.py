@@ -31,3 +31,12 @@ def test_readme_python_names_exist():
     missing = sorted(n for n in names if not hasattr(drilljax, n))
     assert not missing, missing
     assert callable(drilljax.simulate) and callable(drilljax.design_gradient)  # the functions, not their modules
+
+
+def test_readme_lists_the_summary_fields():
+    """The README's table of `drilljax simulate --json` is `metrics.SUMMARY_FIELDS`, row by row."""
+    from drilljax.metrics import SUMMARY_FIELDS
+
+    text = (ROOT / "README.md").read_text()
+    for key, (unit, meaning) in SUMMARY_FIELDS.items():
+        assert f"| `{key}` | {unit} | {meaning} |" in text, key

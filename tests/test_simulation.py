@@ -170,6 +170,14 @@ def test_torsional_damper_removes_stick_slip(coulomb_runs):
     assert s["bit_rpm"]["min"] > 0.5 * 91.0
 
 
+def test_summary_fields_are_documented(coulomb_runs):
+    """Every key of `summary` has a unit and a meaning in `metrics.SUMMARY_FIELDS` (the README's
+    table of `drilljax simulate --json`), and nothing documented is missing."""
+    from drilljax.metrics import SUMMARY_FIELDS
+
+    assert set(coulomb_runs["damper"]) == set(SUMMARY_FIELDS)
+
+
 def test_stick_slip_flag_reads_the_cases_band():
     """The flag of `drilljax simulate` and of sweeps: bit speed below `stick_threshold` or above
     `overspeed_threshold` times the top-drive speed, with the case's own values; NaN is not flagged."""
