@@ -103,6 +103,9 @@ def check_axis(case: Case, axis: Axis) -> Axis:
     spec = _schema_at(key.split("."))
     if not isinstance(spec, Key):
         raise SweepError(f"--grid {key}: unknown key")
+    if spec.kind == "floats":
+        raise SweepError(f"--grid {key}: a list of numbers, which --grid cannot sweep; set it with --set "
+                         "(one sweep per list)")
     if spec.kind != "float":
         raise SweepError(f"--grid {key}: not a number ({spec.kind}); only float values can be swept")
     try:

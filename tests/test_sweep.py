@@ -264,6 +264,7 @@ BAD = [
     (["--grid", "impactors.clearance=0.01,inf"], "impactors.clearance"),
     (["--grid", "impactors.clearance=0.01,0.02,0.01"], "impactors.clearance"),  # a value twice
     (["--grid", "impactors.clearance=0.01,0.0"], "impactors.clearance"),  # must be positive
+    (["--grid", "impactors.masses=1:2:3"], "a list of numbers, which --grid cannot sweep"),
     (["--grid", "=0:1:2"], "--grid"),
     (["--grid", "impactors.clearance=0:0.02:3"], "impactors.clearance"),  # must be positive
     (["--grid", "impactors.masses=1:2:3"], "impactors.masses"),  # a list
@@ -316,17 +317,10 @@ def test_bad_input(capsys, tmp_path, extra, field):
 
 def test_steady_method(capsys, tmp_path):
     """``--method steady`` runs `drilljax.steady.steady_metrics` per design (no ensemble: it does
-    not depend on the start); until that function exists it says so in one line."""
+    not depend on the start)."""
     out = tmp_path / "steady.nc"
     argv = ["sweep", "da", *(a for s in SETS for a in ("--set", s)), "--grid", "operation.rpm=80:100:2",
             "--method", "steady", "--quiet", "--out", str(out)]
-    try:
-        from drilljax.steady import steady_metrics  # noqa: F401
-    except ImportError:
-        rc, o, err = cli(capsys, *argv)
-        assert rc == 2 and len(err.splitlines()) == 1 and "steady_metrics" in err
-        assert list(tmp_path.iterdir()) == []
-        return
     rc, o, err = cli(capsys, *argv, "--ensemble", "2")
     assert rc == 2 and len(err.splitlines()) == 1 and "--ensemble" in err and list(tmp_path.iterdir()) == []
     rc, o, err = cli(capsys, *argv)
