@@ -3,7 +3,9 @@ with impact dampers and a torsional damper.
 
 The public API is re-exported here; see the README for a tour. A function named like its
 module (`simulate`, `design_gradient`) stands for the function here: ``drilljax.simulate(case)``
-runs a case, ``from drilljax.simulate import time_grid`` reaches the module. Sweeps
+runs a case, ``from drilljax.simulate import time_grid`` reaches the module (but
+``import drilljax.simulate as m`` binds the function: use ``from drilljax import simulate as m``
+only for the function, ``importlib.import_module("drilljax.simulate")`` for the module). Sweeps
 (`drilljax.sweep.sweep`) are not imported here, so that ``import drilljax`` does not load xarray.
 """
 

@@ -37,7 +37,7 @@ def dissipation_audit(case: Case, duration: float | None = None, *, y0: State | 
     from the state's ``dissipated`` energy), ``energy_change`` (J), ``final`` (the `State`
     at the end), ``steps`` and ``result`` (the diffrax result code, 0 for success).
     A pure function of the case: it works under `jax.jit` and `jax.vmap`. Compiled as one
-    program (`equinox.filter_jit`), as `drilljax.simulate.simulate` is, with the same
+    program (`equinox.filter_jit`), as `drilljax.simulate` is, with the same
     arguments traced (`t0` among them) and static (`duration`)."""
     return _dissipation_audit(case, None if duration is None else float(duration), y0=y0, t0=jnp.asarray(t0, float))
 

@@ -97,7 +97,7 @@ def apply_override(raw: dict, assignment: str) -> dict:
         if parts[0] in NAMED_TABLES and len(parts) >= 2 and parts[1] not in raw.get(parts[0], {}):
             raise CaseError(f"{key}: the case has no {parts[0][:-1]} named {parts[1]!r}; a new one cannot be "
                             f"made with --set: write [{parts[0]}.{parts[1]}] in a case file")
-        if isinstance(spec, dict):
+        if isinstance(spec, dict) or (len(parts) == 1 and parts[0] in SCHEMA):
             raise CaseError(f"{key}: a table, not a value: set one of its keys ({key}.KEY=VALUE)")
         raise CaseError(f"{key}: unknown key")
     try:

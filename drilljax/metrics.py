@@ -184,7 +184,7 @@ SUMMARY_FIELDS = {
     "rms_mm": ("mm", "per point: RMS radial displacement over the window"),
     "whirl_speed_mm_s": ("mm/s", "per point: largest lateral speed over the window"),
     "whirl_growth_per_s": ("1/s", "per point: ln(amplitude over the window / over the window before) / window; "
-                                  "only where the run holds two windows"),
+                                  "only where the run holds two windows and the point moves in both"),
     "impactor_speed_mm_s": ("mm/s", "per collar point with an impactor: its largest speed relative to the collar "
                                     "over the window"),
     "bit_rpm": ("rpm", "bit speed over the window: min, max, mean"),

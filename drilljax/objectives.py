@@ -47,7 +47,7 @@ from .simulate import Result, simulate
 class Objective:
     """A named objective; ``fn(case, result) -> scalar``, or ``fn(case, result, point)`` for one
     with a `point`. Two objectives made alike compare and hash equal, so that the compiled
-    functions cached on them (`drilljax.autodiff`, `drilljax.design_gradient`) are reused."""
+    functions cached on them (in the modules `drilljax/autodiff.py` and `drilljax/design_gradient.py`) are reused."""
 
     name: str
     unit: str

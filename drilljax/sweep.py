@@ -39,7 +39,7 @@ the dataset is written; an existing output file without a checkpoint is overwrit
 
 Status of each run (variable ``status``, meanings in the ``status_codes``
 attribute): 0 ok; a positive value is the result code of a failed solve (for
-``transient`` the diffrax code, `drilljax.simulate.result_message`);
+``transient`` the diffrax code, `result_message` of the module `drilljax/simulate.py`);
 `STATUS_NONFINITE` a solve that reported success with a NaN or infinite metric;
 `STATUS_NOT_OK` a method that flagged its own result (``ok`` false);
 `STATUS_UNSTABLE` a steady state that was found but is unstable. Metrics of a

@@ -193,14 +193,14 @@ def test_unusable_output_paths_fail_before_any_work(capsys, tmp_path):
 
 @pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc, where nothing can be created")
 def test_an_output_folder_that_cannot_be_made_fails_before_any_work(capsys):
-    """/proc is a folder that permissions call writable for root, yet nothing can be made in it:
-    the check tries, instead of trusting the permissions (once: a traceback after the run)."""
+    """Nothing can be made in /proc: for root, whom permissions let write there, the check finds
+    it out by trying (a traceback after the run, before), for others by the permissions."""
     for argv in (("simulate", "rob", "--out", "/proc/drilljax-run"),
                  ("sweep", "rob", "--grid", "operation.rpm=100,110", "--out", "/proc/drilljax.nc"),
                  ("reproduce", "--quick", "--out", "/proc/drilljax-reproduce")):
         code, out, err = run(capsys, *argv)
         assert_one_line_error(code, out, err, "--out")
-        assert "cannot create" in err
+        assert ("cannot create" if os.geteuid() == 0 else "cannot write") in err, err
 
 
 def test_set_says_what_it_cannot_set(capsys):

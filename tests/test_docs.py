@@ -40,3 +40,5 @@ def test_readme_lists_the_summary_fields():
     text = (ROOT / "README.md").read_text()
     for key, (unit, meaning) in SUMMARY_FIELDS.items():
         assert f"| `{key}` | {unit} | {meaning} |" in text, key
+    table = text.split("| key | unit | meaning |\n|---|---|---|\n", 1)[1].split("\n\n", 1)[0]
+    assert [row.split("`")[1] for row in table.splitlines()] == list(SUMMARY_FIELDS)  # no stale rows

@@ -148,8 +148,8 @@ def test_power_balance_counts_the_cross_coupled_stiffness():
 
 @pytest.fixture(scope="module")
 def coulomb_runs():
-    """DA, Coulomb bit, impactors off, with and without the torsional damper (mu_A = 0.002, the
-    issue's value; 8 s from rest)."""
+    """DA, Coulomb bit, impactors off, with and without the torsional damper (mu_A pinned to the
+    issue's 0.002, which is also `da`'s default; 8 s from rest)."""
     out = {}
     for key, extra in (("none", ["torsional_damper.enabled=false"]), ("damper", ["torsional_damper.friction=0.002"])):
         case = drilljax.load_case("da", ["impactors.enabled=false", "simulation.duration=8.0"] + extra)
@@ -510,11 +510,12 @@ def test_convergence_under_refinement():
 def test_convergence_of_the_torsion_under_refinement():
     """DA with the torsional damper on a Coulomb bit (impactors off, which the ROB study above
     refines): every metric moves by less than 1 % under a 10x tolerance, the drill pipe's mesh
-    doubled, 1.5x the lateral and torsional modes, and the damper-support sign and Coulomb
-    decay widths halved (measured: at most 0.35 %, the Coulomb decay). The top drive spins up over 1 s: from the
-    sudden start the velocity step launches a torsional wave front that the mesh resolves only
-    to its element size, and the transient's bit-speed extremes then move by 1-3 % per mesh
-    doubling (docs/assumptions.md, Convergence)."""
+    doubled, 1.5x the lateral and torsional modes, and the widths of the bit's and damper
+    support's sign and of the Coulomb decay halved (measured: at most 0.35 %, the Coulomb decay).
+    The top drive spins up over 1 s because from the sudden start the velocity step launches a
+    torsional wave front that the mesh resolves only to its element size, so that the
+    transient's bit-speed extremes move by 1-3 % per mesh doubling (docs/assumptions.md,
+    Convergence of the torsion). ~40 s."""
     from drilljax.convergence import study
 
     which = ("rtol / 10", "pipe mesh x 2", "lateral modes x 1.5", "torsional modes x 1.5",
