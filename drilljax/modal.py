@@ -187,6 +187,23 @@ def _oscillatory(lam):
     return jnp.imag(lam) > jnp.sqrt(1.0 - OVERDAMPED_RATIO**2) * jnp.abs(lam)
 
 
+ROUND_OFF = 1e-9  # a real part within this fraction of the root's modulus is round-off: zero
+
+
+def _least_stable(lam):
+    """The root of largest real part, read so that round-off does not choose it: real parts
+    within `ROUND_OFF` of zero count as zero, and of the roots tied on the largest the one of
+    lowest frequency wins (its positive-frequency member). A string with undamped modes (no
+    torsional mud damping) otherwise reported one of them picked by round-off, which changed
+    from process to process."""
+    re = jnp.real(lam)
+    re = jnp.where(jnp.abs(re) <= ROUND_OFF * jnp.abs(lam), 0.0, re)
+    top = re >= jnp.max(re)
+    freq = jnp.abs(jnp.imag(lam))
+    lowest = top & (freq <= jnp.min(jnp.where(top, freq, jnp.inf)))
+    return lam[jnp.argmax(jnp.where(lowest, jnp.imag(lam), -jnp.inf))]
+
+
 def _slowest_overdamped(lam):
     """Real part (1/s) of the overdamped root (damping ratio of at least `OVERDAMPED_RATIO`,
     so negative) that decays slowest, NaN where there is none. A real positive root (a
@@ -203,7 +220,9 @@ class Modes(eqx.Module):
     at least `OVERDAMPED_RATIO`) exist the tail is padded with roots whose `valid`
     flag is false. `least_stable` is the root with the largest real part among all
     ``2n``, oscillatory or not, so that a divergence (a real positive root, e.g. a string
-    buckled by its weight on bit) is not lost with the overdamped roots.
+    buckled by its weight on bit) is not lost with the overdamped roots; real parts within
+    round-off of zero count as zero, and of tied roots the lowest in frequency is taken
+    (`_least_stable`), so that a string with undamped modes reports the lowest of them.
     `slowest_overdamped` is the real part of the overdamped root that decays slowest (NaN
     where none is overdamped): a transient that does not oscillate, such as the hanging
     `rob` string's orbit centre drifting back to the axis, takes ``-1 / slowest_overdamped``
@@ -301,7 +320,7 @@ def _complex_modes(case, rpm, method, n_lateral, n_torsional, n_axial) -> Modes:
     # jnp.linalg.eig refuses any derivative once eigenvectors are computed; opt in so that
     # grad of the (simple) eigenvalues works, as documented above.
     lam, Z = jax.lax.linalg.eig(A, compute_left_eigenvectors=False, enable_eigvec_derivs=True)
-    least_stable = lam[jnp.argmax(jnp.real(lam))]
+    least_stable = _least_stable(lam)
     slowest_overdamped = _slowest_overdamped(lam)
     # Keep one of each conjugate pair, by frequency; overdamped (real) roots and
     # the conjugates sort last and are marked by a non-positive frequency.

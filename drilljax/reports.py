@@ -8,7 +8,7 @@ import numpy as np
 
 from .assembly import NODE_DOFS, PHI, V, W, node_depths
 from .case import Case
-from .modal import KINDS, RPM, Modes, _critical, _oscillatory, blocks, complex_modes
+from .modal import KINDS, ROUND_OFF, RPM, Modes, _critical, _oscillatory, blocks, complex_modes
 
 
 def _normalise(a: np.ndarray) -> list[float]:
@@ -39,7 +39,7 @@ def mode_shape(case: Case, x: np.ndarray, forward: bool = True) -> dict:
     )
 
 
-UNSTABLE_TOL = 1e-9  # a root is unstable if its real part exceeds this fraction of its modulus (round-off)
+UNSTABLE_TOL = ROUND_OFF  # a root is unstable if its real part exceeds this fraction of its modulus (round-off)
 
 
 def is_unstable(lam: complex) -> bool:

@@ -198,3 +198,23 @@ def test_overhung_disk_critical_speeds(overhung_rotor):
         lam = np.asarray(m.eigenvalues)
         sel = np.asarray(m.valid) & (np.asarray(m.kind_index) == 0) & ((np.asarray(m.forward) > 0.5) == whirl)
         assert np.min(np.abs(lam[sel].imag - speed)) < 1e-6 * speed
+
+
+def test_least_stable_root_is_not_chosen_by_round_off():
+    """`rob` has no torsional mud damping, so several roots sit on the imaginary axis up to
+    round-off (real parts of order 1e-13 of either sign). The least stable root must then be the
+    lowest of them in frequency, with positive frequency, not whichever round-off favoured."""
+    import jax.numpy as jnp
+
+    from drilljax.modal import ROUND_OFF, _least_stable
+
+    lam = np.asarray(drilljax.complex_modes(drilljax.load_case("rob"), method="full").eigenvalues)
+    modes = drilljax.complex_modes(drilljax.load_case("rob"))
+    ls = complex(np.asarray(modes.least_stable))
+    assert abs(ls.real) <= ROUND_OFF * abs(ls) and ls.imag > 0
+    undamped = lam[np.abs(lam.real) <= ROUND_OFF * np.abs(lam)]
+    assert len(undamped) >= 2 and ls.imag == pytest.approx(np.abs(undamped.imag).min(), rel=1e-6)
+    # Synthetic: round-off of either sign on two undamped pairs, a damped pair, a divergence.
+    roots = jnp.array([-1e-14 + 5j, 2e-14 - 5j, 3e-13 + 2j, -1e-13 - 2j, -0.5 + 1j, -0.5 - 1j])
+    assert complex(_least_stable(roots)) == 3e-13 + 2j
+    assert complex(_least_stable(jnp.append(roots, 0.3 + 0j))) == 0.3 + 0j

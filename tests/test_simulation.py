@@ -250,11 +250,13 @@ def _smooth_metric(case):
 # width is raised to 0.1 mm so that h = 8 um lies well inside it (at the default 1 um width a
 # step of 8 um straddles the kink and the difference quotient measures something else). The
 # clearance is 2 mm so that the impactors strike within the 0.1 s (they move at most 4.7 mm from
-# their cups' centres in that time): measured AD against differences 4e-6 apart, peak contact
-# force 663 N; the damper inertia's 2e-6 apart.
+# their cups' centres in that time), on 8 lateral and 4 torsional modes to keep it short:
+# measured AD against differences 6e-6 apart, peak contact force 705 N (4e-6 and 663 N on the
+# case's 32 and 8 modes); the damper inertia's 2e-6 apart.
 GRAD_CASES = [
     ("impactors.clearance", 0.002, 8e-6, 1e-4, 0.1,
-     ["smoothing.gap=1e-4", "smoothing.sliding_speed=0.1"]),
+     ["smoothing.gap=1e-4", "smoothing.sliding_speed=0.1", "simulation.lateral_modes=8",
+      "simulation.torsional_modes=4"]),
     ("torsional_damper.inertia", 0.4, 4e-4, 1e-4, 0.3,
      ["impactors.enabled=false", "simulation.start='rest'"]),
 ]
