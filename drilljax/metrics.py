@@ -188,16 +188,17 @@ SUMMARY_FIELDS = {
     "impactor_speed_mm_s": ("mm/s", "per collar point with an impactor: its largest speed relative to the collar "
                                     "over the window"),
     "bit_rpm": ("rpm", "bit speed over the window: min, max, mean"),
-    "stick_slip": ("-", "true where the bit speed leaves simulation.stick_threshold to "
+    "stick_slip": ("1", "true where the bit speed leaves simulation.stick_threshold to "
                         "simulation.overspeed_threshold times the top-drive speed over the window"),
-    "impacts": ("-", "contact onsets over the whole run, all impactors"),
-    "impact_rate": ("1/s", "contact onsets per impactor and second over the window"),
-    "contact_fraction": ("-", "share of impactor samples in contact over the window"),
-    "impact_speed": ("m/s", "mean approach speed of the impactors at the window's contact onsets"),
+    "impacts": ("1", "contact onsets over the whole run, all impactors"),
+    "impact_rate": ("1/s", "contact onsets per impactor and second over the final window"),
+    "contact_fraction": ("1", "share of impactor samples in contact over the final window"),
+    "impact_speed": ("m/s", "mean approach speed of the impactors at their walls at the final window's "
+                            "contact onsets"),
     "peak_contact_force_n": ("N", "largest impactor normal force over the run"),
-    "steps": ("-", "solver steps"),
-    "ok": ("-", "true where the solve succeeded"),
-    "buckled": ("-", "true where the string is statically unstable under its axial load"),
+    "steps": ("1", "solver steps"),
+    "ok": ("1", "true where the solve succeeded"),
+    "buckled": ("1", "true where the string is statically unstable under its axial load"),
     "lowest_lateral_eigenvalue": ("rad^2/s^2", "lowest eigenvalue of the non-rotating lateral model (< 0: buckled)"),
 }
 

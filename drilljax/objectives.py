@@ -30,6 +30,7 @@ from .case import Case, replace
 from .ensemble import DEFAULT_SPREAD, case_start
 from .metrics import (
     REPORTED_POINTS,
+    SUMMARY_FIELDS,
     amplitude,
     bit_speed_stats,
     contact_fraction,
@@ -137,10 +138,7 @@ METRICS = {
                              "simulation.overspeed_threshold times the top-drive speed, else 0 (an ensemble's "
                              "mean: the share flagged of the members that succeeded)"),
     "contact_force_peak": ("N", _DOCS["contact_force_peak"][1]),
-    "impact_rate": ("1/s", "contact onsets per impactor and second over the final window"),
-    "contact_fraction": ("1", "share of impactor samples in contact over the final window"),
-    "impact_speed": ("m/s", "mean approach speed of the impactors at their walls at the final window's "
-                            "contact onsets"),
+    **{k: SUMMARY_FIELDS[k] for k in ("impact_rate", "contact_fraction", "impact_speed")},
     "steps": ("1", "solver steps (transient) or Newton steps (steady)"),
     "result": ("1", "solver result code, 0 for success"),
     "buckled": ("1", "1 where the string is statically unstable under its axial load"),
