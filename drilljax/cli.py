@@ -219,12 +219,9 @@ def cmd_modes(args):
         print(f"{i:3d} {e['frequency_hz']:10.4f} {e['eigenvalue'][0]:10.4f} {e['eigenvalue'][1]:11.4f} "
               f"{e['damping_ratio']:8.4f}  {kind}" + ("  UNSTABLE" if e["unstable"] else ""))
     ls = res["least_stable"]
-    from .reports import UNSTABLE_TOL
-
-    undamped = abs(ls["eigenvalue"][0]) <= UNSTABLE_TOL * abs(complex(*ls["eigenvalue"]))
     print(f"least stable root: re {ls['eigenvalue'][0]:+.4f} 1/s, im {ls['eigenvalue'][1]:.4f} rad/s"
           + ("" if ls["oscillatory"] else " (not oscillatory: a divergence if re > 0)")
-          + (" (undamped: re is round-off, e.g. a mode no damping reaches)" if undamped else "")
+          + (" (undamped: re is round-off, e.g. a mode no damping reaches)" if ls["undamped"] else "")
           + (": stable" if ls["stable"] else ": UNSTABLE"))
     so = res["slowest_overdamped"]
     if so is not None:

@@ -49,10 +49,12 @@ def is_unstable(lam: complex) -> bool:
 
 def least_stable_report(modes: Modes) -> dict:
     """The root of largest real part of all (`Modes.least_stable`), whether it oscillates
-    (a real root is a divergence, e.g. buckling) and whether the system is stable."""
+    (a real root is a divergence, e.g. buckling), whether it is undamped (its real part
+    round-off, within `UNSTABLE_TOL` of its modulus: a mode no damping reaches) and whether
+    the system is stable."""
     lam = complex(np.asarray(modes.least_stable))
     return dict(eigenvalue=[lam.real, lam.imag], oscillatory=bool(np.asarray(_oscillatory(jnp.asarray(lam)))),
-                stable=not is_unstable(lam))
+                undamped=abs(lam.real) <= UNSTABLE_TOL * abs(lam), stable=not is_unstable(lam))
 
 
 def slowest_overdamped_report(modes: Modes) -> dict | None:

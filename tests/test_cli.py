@@ -168,7 +168,7 @@ def test_a_buckled_string_is_reported_unstable(capsys):
     kxy = drilljax.modal_analysis(drilljax.load_case("da", ["cross_coupling.kxy=7000.0"]), 93.0, count=40)
     unstable = [m for m in kxy["modes"] if m["unstable"]]
     assert len(unstable) == 1 and unstable[0]["eigenvalue"] == kxy["least_stable"]["eigenvalue"]
-    assert kxy["least_stable"]["oscillatory"] is True
+    assert kxy["least_stable"]["oscillatory"] is True and kxy["least_stable"]["undamped"] is False
 
 
 def test_unusable_output_paths_fail_before_any_work(capsys, tmp_path):
@@ -264,6 +264,7 @@ def test_modes_json(capsys, rob):
     assert slow["real_part"] > max(m["eigenvalue"][0] for m in res["modes"])  # slower than every listed mode
     assert res["least_stable"]["stable"] is True and res["least_stable"]["eigenvalue"][0] < 1e-9 * np.hypot(
         *res["least_stable"]["eigenvalue"])  # undamped modes sit on the axis up to round-off
+    assert res["least_stable"]["undamped"] is True  # rob's torsion: no mud damping reaches it
     assert res["case"] == "rob" and res["rpm"] == 119.0 and res["attached_impactors"] is False
     modes = res["modes"]
     assert len(modes) == 20
