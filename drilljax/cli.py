@@ -265,8 +265,13 @@ def cmd_campbell(args):
             critical_speeds=crit,
         )))
         return
+    lo, hi = args.rpm_range
+    print(f"{case.name}: critical speeds in {lo:g}-{hi:g} rpm, where the Campbell diagram's frequencies cross the "
+          "spin" + ("" if args.plot else " (--plot FILE draws the diagram)") + ":")
     for e in crit:
         print(f"{e['rpm']:9.2f} rpm  {e['kind']}" + (f" {e['whirl']}" if e["whirl"] else ""))
+    if not crit:
+        print("  none")
 
 
 def cmd_simulate(args):

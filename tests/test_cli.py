@@ -323,6 +323,17 @@ def test_plots_are_png(capsys, tmp_path):
     assert [c["rpm"] for c in res["critical_speeds"] if c["whirl"] == "forward"] == [pytest.approx(118.86, abs=0.01)]
 
 
+def test_campbell_text_names_what_it_lists(capsys):
+    rc, out, err = run(capsys, "campbell", "rob", "--rpm-range", "100", "130", "--points", "5")
+    assert rc == 0 and err == ""
+    head, *rows = out.splitlines()
+    assert head.startswith("rob: critical speeds in 100-130 rpm")
+    assert [r.split() for r in rows] == [["118.84", "rpm", "lateral", "backward"],
+                                         ["118.86", "rpm", "lateral", "forward"]]
+    rc, out, _ = run(capsys, "campbell", "rob", "--rpm-range", "1", "2", "--points", "2")
+    assert rc == 0 and out.splitlines()[1:] == ["  none"]
+
+
 def _console_command() -> list[str]:
     """The installed `drilljax` script, or the module where it is not on the PATH."""
     exe = shutil.which("drilljax")
