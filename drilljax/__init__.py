@@ -9,6 +9,8 @@ only for the function, ``importlib.import_module("drilljax.simulate")`` for the 
 (`drilljax.sweep.sweep`) are not imported here, so that ``import drilljax`` does not load xarray.
 """
 
+__version__ = "0.1.0"  # the package version of pyproject.toml (tests/test_cli.py checks they agree)
+
 from . import _config  # noqa: F401  (enables float64)
 from .assembly import assemble as assemble
 from .assembly import axial_tension as axial_tension
@@ -50,4 +52,3 @@ from .steady import fixed_point as fixed_point
 from .steady import steady_gradient as steady_gradient
 from .steady import steady_metrics as steady_metrics
 
-__version__ = "0.1.0"

@@ -78,6 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="drilljax",
                 description="Drillstring lateral-torsional vibration with impact and torsional dampers.",
                 epilog=CACHE_EPILOG)
+    from . import __version__
+
+    p.add_argument("--version", action="version", version=f"drilljax {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     c = sub.add_parser("case", help="list or print cases")

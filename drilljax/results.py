@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from . import __version__
 from .case import Case
 from .simulate import Result
 
@@ -49,7 +50,7 @@ def to_dataset(case: Case, result: Result, case_toml: str, summary: dict) -> xr.
             impactor=("impactor", np.arange(1, ni + 1)),
         ),
         attrs=dict(case_toml=case_toml, summary=json.dumps(summary), result_code=int(result.result),
-                   steps=int(result.steps), producer="drilljax"),
+                   steps=int(result.steps), producer=f"drilljax {__version__}"),
     )
     return ds
 

@@ -66,6 +66,7 @@ import xarray as xr
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
+from . import __version__ as VERSION
 from . import _config  # noqa: F401  (float64)
 from .case import Case, replace
 from .checkpoint import _checkpoint_chunk, _open_checkpoint, _save_chunk, case_hash, checkpoint_dir
@@ -340,8 +341,9 @@ def sweep(case: Case, grid, *, ensemble: int | None = None, seed: int = 0, metho
 
     names = list(done[0])
     m = {k: np.concatenate([done[i][k] for i in range(n_chunks)]) for k in names}
-    attrs = dict(producer="drilljax sweep", method=method, case_hash=chash, chunk_size=size, n_chunks=n_chunks,
-                 chunks_computed=n_chunks - resumed, chunks_resumed=resumed, devices=f"{nd} x {devices[0].platform}",
+    attrs = dict(producer=f"drilljax {VERSION} sweep", method=method, case_hash=chash, chunk_size=size,
+                 n_chunks=n_chunks, chunks_computed=n_chunks - resumed, chunks_resumed=resumed,
+                 devices=f"{nd} x {devices[0].platform}",
                  ensemble=0 if ensemble is None else int(ensemble),
                  start="case start" if not random_start else f"random (ensemble_keys(seed={int(seed)}, {members}))",
                  duration=float(case.simulation.duration), window=float(case.simulation.window),

@@ -1,6 +1,7 @@
 """The `drilljax` command line (in process through `drilljax.cli.main`, and once as the
 installed console script) and case-file validation through `drilljax.load_case`."""
 
+import importlib.metadata
 import json
 import os
 import shutil
@@ -321,6 +322,13 @@ def test_plots_are_png(capsys, tmp_path):
     res = json.loads(out)
     assert len(res["rpm"]) == 31 and len(res["frequency_hz"]) == 31
     assert [c["rpm"] for c in res["critical_speeds"] if c["whirl"] == "forward"] == [pytest.approx(118.86, abs=0.01)]
+
+
+def test_version_is_the_installed_one():
+    ok = subprocess.run([*_console_command(), "--version"], capture_output=True, text=True)
+    assert ok.returncode == 0 and ok.stderr == ""
+    assert ok.stdout == f"drilljax {importlib.metadata.version('drilljax')}\n"
+    assert drilljax.__version__ == importlib.metadata.version("drilljax")
 
 
 def test_campbell_text_names_what_it_lists(capsys):

@@ -287,6 +287,7 @@ def test_results_file_reproduces_the_run(tmp_path):
     for name, v in ds.data_vars.items():  # every series says what it is, in what unit
         assert v.attrs["units"] and v.attrs["long_name"], name
     assert ds["contact_force"].attrs["units"] == "N" and ds["bit_speed"].attrs["long_name"] == "rotary speed of the bit"
+    assert ds.attrs["producer"] == f"drilljax {drilljax.__version__}"  # which version wrote it
     (tmp_path / "again.toml").write_text(ds.attrs["case_toml"])
     case = drilljax.load_case(tmp_path / "again.toml")
     res = simulate(case)

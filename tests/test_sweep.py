@@ -93,6 +93,7 @@ def test_dataset_layout(reference, case):
     assert (flag[1] == 1.0).all() and (lo[1] < sim.stick_threshold * float(case.spin)).all()  # 0.3 s from rest: stuck
     assert ds["amplitude_D_mean"].dims == ("torsional_damper.inertia", "impactors.clearance")
     assert ds.attrs["method"] == "transient" and ds.attrs["seed"] == 0
+    assert ds.attrs["producer"] == f"drilljax {drilljax.__version__} sweep"
     assert ds.attrs["chunks_computed"] == 2 and ds.attrs["chunks_resumed"] == 0
     assert "drilljax sweep da" in ds.attrs["command"] and "--grid=impactors.clearance" in ds.attrs["command"]
     # the stored case reproduces the swept one
