@@ -510,6 +510,22 @@ def test_convergence_under_refinement():
         assert r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
 
 
+def test_convergence_of_the_impacts_under_refinement():
+    """ROB with impactors (2,293 contact onsets in the 6 s, in contact 11 % of the time), in the
+    default suite: the refinements that act on the impacts, a 10x tolerance and the contact
+    onset's and sliding sign's widths halved, each move every metric
+    by less than 1 % (measured: at most 0.32 %, the onset width, on amplitude B). The slow
+    `test_convergence_under_refinement` adds the mesh, the modal bases and the other widths."""
+    from drilljax.convergence import study
+
+    which = ("rtol / 10", "smoothing.gap / 2", "smoothing.sliding_speed / 2")
+    rows = study("rob", ["simulation.duration=6.0", "simulation.window=2.0"], which=which)
+    assert [r["refinement"] for r in rows[1:]] == list(which)
+    assert rows[0]["metrics"]["amplitude B (mm)"] > 10.0  # a whirl to refine (measured: 18.5 mm)
+    for r in rows[1:]:
+        assert 0.0 < r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
+
+
 def test_convergence_of_the_torsion_under_refinement():
     """DA with the torsional damper on a Coulomb bit (impactors off, which the ROB study above
     refines): every metric moves by less than 1 % under a 10x tolerance, the drill pipe's mesh
