@@ -190,6 +190,12 @@ def _oscillatory(lam):
 ROUND_OFF = 1e-9  # a real part within this fraction of the root's modulus is round-off: zero
 
 
+def real_part_is_round_off(lam):
+    """Whether each root's real part is within `ROUND_OFF` of its modulus: zero but for
+    round-off (an undamped root; jnp or NumPy input)."""
+    return jnp.abs(jnp.real(lam)) <= ROUND_OFF * jnp.abs(lam)
+
+
 def _least_stable(lam):
     """The root of largest real part, read so that round-off does not choose it: real parts
     within `ROUND_OFF` of zero count as zero, and of the roots tied on the largest the one of
@@ -197,7 +203,7 @@ def _least_stable(lam):
     torsional mud damping) otherwise reported one of them picked by round-off, which changed
     from process to process."""
     re = jnp.real(lam)
-    re = jnp.where(jnp.abs(re) <= ROUND_OFF * jnp.abs(lam), 0.0, re)
+    re = jnp.where(real_part_is_round_off(lam), 0.0, re)
     top = re >= jnp.max(re)
     freq = jnp.abs(jnp.imag(lam))
     lowest = top & (freq <= jnp.min(jnp.where(top, freq, jnp.inf)))

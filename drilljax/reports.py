@@ -8,7 +8,7 @@ import numpy as np
 
 from .assembly import NODE_DOFS, PHI, V, W, node_depths
 from .case import Case
-from .modal import KINDS, ROUND_OFF, RPM, Modes, _critical, _oscillatory, blocks, complex_modes
+from .modal import KINDS, ROUND_OFF, RPM, Modes, _critical, _oscillatory, blocks, complex_modes, real_part_is_round_off
 
 
 def _normalise(a: np.ndarray) -> list[float]:
@@ -39,22 +39,19 @@ def mode_shape(case: Case, x: np.ndarray, forward: bool = True) -> dict:
     )
 
 
-UNSTABLE_TOL = ROUND_OFF  # a root is unstable if its real part exceeds this fraction of its modulus (round-off)
-
-
 def is_unstable(lam: complex) -> bool:
-    """True for a root in the right half-plane by more than round-off (`UNSTABLE_TOL`)."""
-    return bool(lam.real > UNSTABLE_TOL * abs(lam))
+    """True for a root in the right half-plane by more than round-off (`modal.ROUND_OFF`)."""
+    return bool(lam.real > ROUND_OFF * abs(lam))
 
 
 def least_stable_report(modes: Modes) -> dict:
     """The root of largest real part of all (`Modes.least_stable`), whether it oscillates
     (a real root is a divergence, e.g. buckling), whether it is undamped (its real part
-    round-off, within `UNSTABLE_TOL` of its modulus: a mode no damping reaches) and whether
+    round-off, `modal.real_part_is_round_off`: a mode no damping reaches) and whether
     the system is stable."""
     lam = complex(np.asarray(modes.least_stable))
     return dict(eigenvalue=[lam.real, lam.imag], oscillatory=bool(np.asarray(_oscillatory(jnp.asarray(lam)))),
-                undamped=abs(lam.real) <= UNSTABLE_TOL * abs(lam), stable=not is_unstable(lam))
+                undamped=bool(real_part_is_round_off(lam)), stable=not is_unstable(lam))
 
 
 def slowest_overdamped_report(modes: Modes) -> dict | None:

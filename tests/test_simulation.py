@@ -496,18 +496,27 @@ def test_failed_solve_is_reported_and_writes_nothing(tmp_path, capsys):
     assert not out.exists()
 
 
+def _converged(case: str, overrides, which=None) -> list[dict]:
+    """`drilljax.convergence.study` of `case` (every refinement, or those named in `which`, in
+    that order), asserting that each moves every metric by less than 1 %; returns its rows."""
+    from drilljax.convergence import study
+
+    rows = study(case, overrides, which=which)
+    if which is not None:
+        assert [r["refinement"] for r in rows[1:]] == list(which)
+    for r in rows[1:]:
+        assert r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
+    return rows
+
+
 @pytest.mark.slow  # ~90 s: three refinements of a full run; benchmarks/convergence.py prints the study
 def test_convergence_under_refinement():
     """ROB with impactors: each numerical refinement moves every metric by less than 1 %.
 
     Measured over the default 2 s window of a 6 s run (largest change 0.2-0.7 %); a 4 s run
     still carries some of the start transient and sits at 0.9-1.1 % for the modal basis."""
-    from drilljax.convergence import study
-
-    rows = study("rob", ["simulation.duration=6.0", "simulation.window=2.0"])
+    rows = _converged("rob", ["simulation.duration=6.0", "simulation.window=2.0"])
     assert len(rows) == 9
-    for r in rows[1:]:
-        assert r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
 
 
 def test_convergence_of_the_impacts_under_refinement():
@@ -516,14 +525,10 @@ def test_convergence_of_the_impacts_under_refinement():
     onset's and sliding sign's widths halved, each move every metric
     by less than 1 % (measured: at most 0.32 %, the onset width, on amplitude B). The slow
     `test_convergence_under_refinement` adds the mesh, the modal bases and the other widths."""
-    from drilljax.convergence import study
-
-    which = ("rtol / 10", "smoothing.gap / 2", "smoothing.sliding_speed / 2")
-    rows = study("rob", ["simulation.duration=6.0", "simulation.window=2.0"], which=which)
-    assert [r["refinement"] for r in rows[1:]] == list(which)
+    rows = _converged("rob", ["simulation.duration=6.0", "simulation.window=2.0"],
+                      ("rtol / 10", "smoothing.gap / 2", "smoothing.sliding_speed / 2"))
     assert rows[0]["metrics"]["amplitude B (mm)"] > 10.0  # a whirl to refine (measured: 18.5 mm)
-    for r in rows[1:]:
-        assert 0.0 < r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
+    assert all(r["max_rel_change"] > 0.0 for r in rows[1:])  # each refinement changed the run
 
 
 def test_convergence_of_the_torsion_under_refinement():
@@ -535,16 +540,11 @@ def test_convergence_of_the_torsion_under_refinement():
     torsional wave front that the mesh resolves only to its element size, so that the
     transient's bit-speed extremes move by 1-3 % per mesh doubling (docs/assumptions.md,
     Convergence of the torsion). ~40 s."""
-    from drilljax.convergence import study
-
-    which = ("rtol / 10", "pipe mesh x 2", "lateral modes x 1.5", "torsional modes x 1.5",
-             "smoothing.angular_speed / 2", "smoothing.coulomb_decay / 2")
-    rows = study("da", ["impactors.enabled=false", "operation.spin_up=1.0", "simulation.duration=6.0",
-                        "simulation.window=2.0"], which=which)
-    assert [r["refinement"] for r in rows[1:]] == list(which)
+    rows = _converged("da", ["impactors.enabled=false", "operation.spin_up=1.0", "simulation.duration=6.0",
+                             "simulation.window=2.0"],
+                      ("rtol / 10", "pipe mesh x 2", "lateral modes x 1.5", "torsional modes x 1.5",
+                       "smoothing.angular_speed / 2", "smoothing.coulomb_decay / 2"))
     assert set(rows[0]["metrics"]) >= {"amplitude D (mm)", "bit rpm min", "bit rpm max"}
-    for r in rows[1:]:
-        assert r["max_rel_change"] < 0.01, (r["refinement"], r["worst"], r["max_rel_change"])
 
 
 def test_rob_orbit_centre_drifts_back_at_the_slowest_overdamped_root():
