@@ -72,18 +72,11 @@ class SteadyRun:
 
 
 # The paper's ROB amplitudes with impactors are those of the wall-riding whirl, where drilljax's
-# ROB transients (RUNS) settle after some 100 s (docs/assumptions.md, "ROB with impactors"). The riding
-# impactors roll without slip, so the whirl's stability hangs on the friction law's slope at zero
-# slip, which the sliding smoothing width sets, against the paper's damping of the turning line
-# of centres: at the default 10 mm/s it is unstable (+0.034 and +0.107 /s; the 143 kg transient
-# chatters about it), from 1 mm/s on stable and settled (-0.063 and -0.060 /s at 1 and 0.2 mm/s
-# alike; with `impactors.damping_along = 'normal'` stable at every width). Its amplitudes do not
-# depend on the width.
-RIDING_SMOOTHING = "smoothing.sliding_speed=0.001"
+# ROB transients (RUNS) settle after some 100 s (docs/paper-comparison.md, "ROB with impactors").
 STEADY_RUNS = [
-    SteadyRun("rob-286-riding", "rob", (EVEN, RIDING_SMOOTHING),
+    SteadyRun("rob-286-riding", "rob", (EVEN,),
               "ROB 119 rpm, 286 kg, d = 10 mm, impactors riding their walls"),
-    SteadyRun("rob-143-riding", "rob", (HALF, "operation.rpm=117.0", RIDING_SMOOTHING),
+    SteadyRun("rob-143-riding", "rob", (HALF, "operation.rpm=117.0"),
               "ROB 117 rpm, 143 kg, d = 10 mm, impactors riding their walls"),
 ]
 

@@ -126,7 +126,8 @@ SCHEMA: dict = {
     },
     "smoothing": {
         "gap": Key("float", "m", "Width of the smoothed contact onset max(delta, 0).", 1e-6, "positive"),
-        "sliding_speed": Key("float", "m/s", "Width of the smoothed sign of impactor/housing sliding.", 1e-2, "positive"),
+        "sliding_speed": Key("float", "m/s", "Width of the smoothed sign of impactor/housing sliding (fine enough that a "
+                              "wall-riding whirl's stability has converged: docs/validation.md).", 1e-3, "positive"),
         "angular_speed": Key("float", "rad/s", "Width of the smoothed sign at the bit and the damper support.", 1e-2, "positive"),
         "coulomb_decay": Key("float", "rad/s", "Bit speed over which the Coulomb torque falls from T_stt to T_sld.", 0.1,
                              "positive"),

@@ -131,44 +131,60 @@ def test_fixed_point_without_impactors_is_the_linear_orbit():
 
 
 # The paper's ROB amplitudes with impactors (286 kg at 119 rpm: 14 / 8 mm at B / C; 143 kg at
-# 117 rpm: 16 / 9 mm) are those of the wall-riding synchronous whirl. Measured: 14.30 / 7.64 mm
-# and 16.14 / 8.15 mm (+2 / -4.5 %, +1 / -9.4 %), at any friction smoothing. Its stability is
-# another matter: riding impactors roll without slip, and the paper's contact damping (along the
-# whole relative velocity) also damps their turning line of centres, so the stability hangs on
-# how that sideways dashpot meets the smoothed friction law's slope at zero slip. Measured
-# largest real parts (1/s) at sliding widths 10 / 5 / 1 / 0.2 mm/s: 286 kg +0.034 / -0.052 /
-# -0.063 / -0.063, 143 kg +0.107 / +0.067 / -0.060 / -0.060. With the damping on the rate of
-# penetration only (`impactors.damping_along = 'normal'`) it is stable at every one of those
-# widths (286 kg -0.063 / -0.044 / -0.029 / -0.025, 143 kg -0.053 / -0.030 / -0.012 / -0.009) and
-# whirls at 14.55 / 7.72 and 16.27 / 8.19 mm.
+# 117 rpm: 16 / 9 mm) are those of the wall-riding synchronous whirl. Riding impactors roll
+# without slip, so the whirl's stability hangs on the smoothed friction law's slope at zero slip,
+# which the sliding width sets, against the paper's damping of the impactors' turning line of
+# centres. Measured largest real parts (1/s) at sliding widths 10 / 5 / 2 / 1 / 0.5 / 0.2 mm/s:
+# 286 kg +0.034 / -0.052 / -0.063 / -0.063 / -0.063 / -0.063, 143 kg +0.107 / +0.067 / -0.029 /
+# -0.060 / -0.060 / -0.060: the default width (1 mm/s) is the coarsest at which both have
+# converged (to 1e-8 /s from 1 to 0.2 mm/s); at 10 mm/s (the default until this was measured) both
+# read unstable, a smoothing artefact. The amplitudes do not depend on the width.
 ROB_RIDING = [([EVEN], {"B": 14.0, "C": 8.0}), ([HALF, "operation.rpm=117.0"], {"B": 16.0, "C": 9.0})]
 
 
 def test_rob_riding_whirl_is_the_papers_whirl(metrics_fn):
     """Both ROB impactor runs of the paper land within 10 % of drilljax's wall-riding fixed
-    point. At the default friction smoothing (10 mm/s) that whirl is unstable; refined to 1 and
-    0.2 mm/s it is stable with the same growth rate to 1e-3 /s, and its amplitudes do not move."""
+    point (measured +2 / -4.5 % and +1 / -9.5 %), which is stable at the default smoothing."""
+    assert float(dj.load_case("rob").smoothing.sliding_speed) == 1e-3  # the default this rests on
     for overrides, paper in ROB_RIDING:
-        coarse = metrics_fn(dj.load_case("rob", overrides))
-        fine, finer = (metrics_fn(dj.load_case("rob", overrides + [f"smoothing.sliding_speed={w}"]))
-                       for w in (1e-3, 2e-4))
-        for m in (coarse, fine, finer):
-            assert bool(m["ok"]) and float(m["contact_fraction"]) == 1.0, overrides
-            for p, mm in paper.items():
-                assert 1e3 * float(m[f"amplitude_{p}"]) == pytest.approx(mm, rel=0.10), (overrides, p)
-        assert float(coarse["max_real_eig"]) > 0.0 and not bool(coarse["stable"]), overrides
-        assert bool(fine["stable"]) and bool(finer["stable"]), overrides
-        assert float(fine["max_real_eig"]) == pytest.approx(float(finer["max_real_eig"]), abs=1e-3), overrides
+        m = metrics_fn(dj.load_case("rob", overrides))
+        assert bool(m["ok"]) and bool(m["stable"]) and float(m["contact_fraction"]) == 1.0, overrides
+        for p, mm in paper.items():
+            assert 1e3 * float(m[f"amplitude_{p}"]) == pytest.approx(mm, rel=0.10), (overrides, p)
 
 
-def test_rob_riding_whirl_is_stable_with_normal_contact_damping(metrics_fn):
-    """Without the paper's sideways damping the default smoothing gives a stable riding whirl,
-    within 2 % of the paper-law fixed point's amplitudes (measured: +1.8 / +1.0 % at B / C)."""
+@pytest.mark.parametrize("case, overrides, converged", [
+    ("rob", [EVEN], True), ("rob", [HALF, "operation.rpm=117.0"], True),
+    ("da", ["impactors.clearance=0.003"], False), ("da", [], False)])
+def test_default_sliding_width_settles_the_riding_whirls_stability(metrics_fn, case, overrides, converged):
+    """The default sliding width is fine enough for the stability of the wall-riding whirl: at a
+    fifth of it every verdict is the same, and the ROB whirls' growth rates agree to 1e-6 /s
+    (measured 2e-9). For `da` the rate itself has not converged at 0.2 mm/s (3 mm: -0.071 / -0.084
+    /s at 1 / 0.2 mm/s, stable; 10 mm: +0.044 / +0.013 /s, unstable): only its sign is settled,
+    which is what a sweep's ``stable`` reports (docs/validation.md)."""
+    coarse = metrics_fn(dj.load_case(case, overrides))
+    fine = metrics_fn(dj.load_case(case, overrides + ["smoothing.sliding_speed=0.0002"]))
+    assert bool(coarse["ok"]) and bool(fine["ok"])
+    assert bool(coarse["stable"]) == bool(fine["stable"])
+    for p in ("B", "C", "D"):
+        if f"amplitude_{p}" in coarse:
+            assert float(coarse[f"amplitude_{p}"]) == pytest.approx(float(fine[f"amplitude_{p}"]), rel=1e-9)
+    gap = abs(float(coarse["max_real_eig"]) - float(fine["max_real_eig"]))
+    if converged:
+        assert gap < 1e-6
+    else:
+        assert gap > 1e-3  # the rate moves: a test that held it would lock in one width's value
+
+
+def test_rob_riding_whirl_with_normal_contact_damping(metrics_fn):
+    """Without the paper's sideways damping the riding whirl is stable too, within 2 % of the
+    paper-law fixed point's amplitudes (measured: +1.8 / +1.0 % at B / C), and less damped (largest
+    real part -0.029 /s against -0.063 /s at the default width)."""
     normal = metrics_fn(dj.load_case("rob", [EVEN, "impactors.damping_along='normal'"]))
     paper = metrics_fn(dj.load_case("rob", [EVEN]))
     assert bool(normal["ok"]) and float(normal["contact_fraction"]) == 1.0
-    assert bool(normal["stable"]) and float(normal["max_real_eig"]) < -0.01
-    assert not bool(paper["stable"])
+    assert bool(normal["stable"]) and bool(paper["stable"])
+    assert float(paper["max_real_eig"]) < float(normal["max_real_eig"]) < 0
     for p in "BC":
         assert float(normal[f"amplitude_{p}"]) == pytest.approx(float(paper[f"amplitude_{p}"]), rel=0.02), p
         assert float(normal[f"amplitude_{p}"]) != pytest.approx(float(paper[f"amplitude_{p}"]), rel=1e-3), p
