@@ -91,7 +91,7 @@ def test_attach_impactors_adds_each_mass_once():
     # operators with station masses (32 modes) give the same unstable whirl.
     fe = _unstable(drilljax.complex_modes(att).eigenvalues)
     reduced = _unstable(_attached_linearisation(build_vector_field(case))[0])
-    assert abs(reduced - fe) < 1e-5 * abs(fe)
+    assert abs(reduced - fe) < 1.1e-6 * abs(fe)  # measured 4.3e-7 (the 32-mode basis against the 40-mode one)
     assert fe.real > 1.15 * PAPER_BARE.real and fe.imag < 0.92 * PAPER_BARE.imag  # heavier: slower, less damped
     # A pure function of the case tree: the impactor masses stay leaves of the design, so a
     # derivative reaches the attached masses (here the total mass, 3 DOFs per impactor).

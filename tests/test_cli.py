@@ -7,12 +7,12 @@ import os
 import shutil
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 import tomli_w
-import tomllib
 
 import drilljax
 from drilljax.casefile import CaseError
@@ -160,7 +160,7 @@ def test_a_buckled_string_is_reported_unstable(capsys):
     assert not any(m["unstable"] for m in res["modes"])  # every oscillatory mode is damped
     assert res["slowest_overdamped"]["real_part"] < 0  # a divergence is not an overdamped root
     full = complex(drilljax.complex_modes(case, method="full").least_stable)
-    assert full.real == pytest.approx(ls["eigenvalue"][0], rel=1e-3)
+    assert full.real == pytest.approx(ls["eigenvalue"][0], rel=5e-10)  # measured 1.9e-10 apart (0.31832 /s)
     # At the paper's 20.6 kN the string is stable; with Kxy = 7 kN/m the least stable root is
     # the collar's forward whirl mode of the table.
     da = drilljax.modal_analysis(drilljax.load_case("da"))

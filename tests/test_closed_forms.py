@@ -29,11 +29,12 @@ def test_slender_pinned_pinned_matches_euler_bernoulli():
     L, od, id_ = SLENDER
     A, I = tube(od, id_)
     f = lateral(beam_case(L, od, id_))
-    for n in (1, 2, 3):
+    # measured (%, 40 elements, shear and rotary inertia included): 0.0069, 0.028, 0.062; 1.5x margin
+    for n, bound in zip((1, 2, 3), (0.011, 0.042, 0.093), strict=True):
         exact = euler_bernoulli_pp(n, L, E, I, RHO, A)
-        assert pct(f[n - 1], exact) < 0.5, (n, f[n - 1], exact)
+        assert pct(f[n - 1], exact) < bound, (n, f[n - 1], exact)
     # Each bending frequency is reported once although it is a double root (two planes).
-    assert f[1] / f[0] == pytest.approx(4.0, rel=5e-3)
+    assert f[1] / f[0] == pytest.approx(4.0, rel=3.1e-4)  # measured 3.99917 (2.1e-4)
 
 
 def test_thick_pinned_pinned_matches_timoshenko():
@@ -41,11 +42,11 @@ def test_thick_pinned_pinned_matches_timoshenko():
     A, I = tube(od, id_)
     kappa = cowper(od, id_, NU)
     f = lateral(beam_case(L, od, id_))
-    for n in (1, 2, 3):
+    # measured: 0.00099 %, 0.0135 %, 0.0556 % (40 elements); 1.5x margin
+    for n, bound in zip((1, 2, 3), (0.0015, 0.021, 0.084), strict=True):
         timo = timoshenko_pp(n, L, E, G, kappa, RHO, A, I)
         eb = euler_bernoulli_pp(n, L, E, I, RHO, A)
-        # measured: 0.001 %, 0.013 %, 0.056 % (40 elements)
-        assert pct(f[n - 1], timo) < 0.5, (n, f[n - 1], timo)
+        assert pct(f[n - 1], timo) < bound, (n, f[n - 1], timo)
         # ... while Euler–Bernoulli is off by 2.6 %, 9.1 %, 17 %: the test sees shear.
         assert pct(f[n - 1], eb) > 2.0
 
@@ -60,10 +61,14 @@ def test_axial_compression_lowers_bending_frequencies(fraction):
     top, bottom = (np.asarray(t) for t in drilljax.axial_tension(case))
     np.testing.assert_allclose(np.r_[top, bottom], -fraction * p_euler, rtol=1e-12)
     f0, f = lateral(beam_case(L, od, id_)), lateral(case)
-    for n in (1, 2, 3):
+    # measured (%) at 0.3 / 0.7 of the Euler load, ratio 0.0024, 0.0018, 0.0018 / 0.013, 0.0048, 0.0043
+    # and frequency 0.0094, 0.029, 0.064 / 0.020, 0.032, 0.066; each held with a 1.5x margin
+    bounds = {0.3: ((0.0037, 0.0028, 0.0027), (0.014, 0.044, 0.096)),
+              0.7: ((0.020, 0.0073, 0.0065), (0.031, 0.049, 0.099))}[fraction]
+    for n, b_ratio, b_freq in zip((1, 2, 3), *bounds, strict=True):
         ratio = math.sqrt(1 - fraction / n**2)
-        assert pct(f[n - 1] / f0[n - 1], ratio) < 0.5, (n, f[n - 1] / f0[n - 1], ratio)
-        assert pct(f[n - 1], euler_bernoulli_pp(n, L, E, I, RHO, A, -fraction * p_euler)) < 0.5
+        assert pct(f[n - 1] / f0[n - 1], ratio) < b_ratio, (n, f[n - 1] / f0[n - 1], ratio)
+        assert pct(f[n - 1], euler_bernoulli_pp(n, L, E, I, RHO, A, -fraction * p_euler)) < b_freq, n
 
 
 def test_buckling_at_the_euler_load():
@@ -74,12 +79,13 @@ def test_buckling_at_the_euler_load():
     p_euler = math.pi**2 * E * I / L**2
     w0 = lateral(beam_case(L, od, id_))[0]
     at = lateral(beam_case(L, od, id_, wob=p_euler))
-    assert abs(at[0]) < 0.02 * w0  # measured -0.011 w0 (shear lowers the load by 1e-4)
-    assert at[1] > 0.8 * w0
+    assert abs(at[0]) < 0.016 * w0  # measured -0.0107 w0 (shear lowers the load by 1e-4)
+    # the second mode is loaded to a quarter of its own buckling load: w = 4 w0 sqrt(3/4) = sqrt(12) w0
+    assert pct(at[1], math.sqrt(12.0) * w0) < 0.042  # measured 3.46312 w0 (0.028 %)
     beyond = lateral(beam_case(L, od, id_, wob=1.05 * p_euler))
     assert beyond[0] < 0
-    # |w^2| = w0^2 (P / P_E - 1): -0.2239 w0 measured, -sqrt(0.05) = -0.2236 w0 in theory
-    assert pct(beyond[0], -math.sqrt(0.05) * w0) < 2.0
+    # |w^2| = w0^2 (P / P_E - 1): -0.22387 w0 measured, -sqrt(0.05) = -0.22361 w0 in theory (0.12 %)
+    assert pct(beyond[0], -math.sqrt(0.05) * w0) < 0.18
     assert np.all(beyond[1:] > 0)
 
 
@@ -98,11 +104,12 @@ def test_axial_tension_stiffens_bending(tension):
     assert top[0] == pytest.approx(tension + weight, rel=1e-12)
     mean = tension + weight / 2
     f0, f = lateral(beam_case(L, od, id_)), lateral(case)
-    for n in (1, 2, 3):
+    # measured (%): 0.00053, 0.012, 0.020 at 100 kN; 0.0055, 0.021, 0.044 at 1 MN; 1.5x margin
+    bounds = {1.0e5: (0.0008, 0.019, 0.030), 1.0e6: (0.0083, 0.032, 0.066)}[tension]
+    for n, bound in zip((1, 2, 3), bounds, strict=True):
         ratio = math.sqrt(1 + mean * L**2 / (n**2 * math.pi**2 * E * I))
         assert ratio > 1.25
-        # measured: 0.0005-0.04 % off
-        assert pct(f[n - 1] / f0[n - 1], ratio) < 0.5, (n, f[n - 1] / f0[n - 1], ratio)
+        assert pct(f[n - 1] / f0[n - 1], ratio) < bound, (n, f[n - 1] / f0[n - 1], ratio)
 
 
 @pytest.mark.parametrize("tension", [2.0e5, -0.5])
@@ -128,18 +135,21 @@ def test_uniform_tension_by_hand_assembly(tension):
 
     lam = eigh(K[np.ix_(free, free)], M[np.ix_(free, free)], eigvals_only=True)
     w = np.sign(lam) * np.sqrt(np.abs(lam))
-    for j in (1, 2, 3):
+    # measured (%): 0.0017, 0.011, 0.033 at 200 kN; 0.013, 0.031, 0.065 at half the Euler load
+    # in compression; 1.5x margin
+    bounds = {2.0e5: (0.0025, 0.016, 0.050), -0.5: (0.019, 0.047, 0.098)}[tension]
+    for j, bound in zip((1, 2, 3), bounds, strict=True):
         exact = euler_bernoulli_pp(j, L, E, I, RHO, A, T)
-        assert pct(w[j - 1], exact) < 0.5, (j, w[j - 1], exact)
+        assert pct(w[j - 1], exact) < bound, (j, w[j - 1], exact)
 
 
 def test_fixed_free_torsion():
     L, od, id_ = 100.0, 0.100, 0.075
     c = math.sqrt(G / RHO)
     f = np.asarray(drilljax.natural_frequencies(beam_case(L, od, id_))["torsional"])
-    for n in (1, 2, 3):
+    for n, bound in zip((1, 2, 3), (0.0097, 0.087, 0.24), strict=True):  # measured 0.0064, 0.058, 0.161 %
         exact = (2 * n - 1) * math.pi * c / (2 * L)
-        assert pct(f[n - 1], exact) < 0.5, (n, f[n - 1], exact)  # measured 0.006, 0.06, 0.16 %
+        assert pct(f[n - 1], exact) < bound, (n, f[n - 1], exact)
 
 
 @pytest.mark.parametrize("ratio", [2.0, 0.2])
@@ -152,8 +162,10 @@ def test_torsion_with_tip_inertia(ratio):
     jt = RHO * J * L / ratio
     f = np.asarray(drilljax.natural_frequencies(beam_case(L, od, id_, tip_polar_inertia=jt))["torsional"])
     beta = torsion_tip_roots(ratio, 3)
+    # measured (%): 0.0013, 0.027, 0.104 at ratio 2; 3.1e-5, 0.026, 0.103 at 0.2; 1.5x margin
+    bounds = {2.0: (0.0020, 0.041, 0.16), 0.2: (4.7e-5, 0.039, 0.15)}[ratio]
     for n in range(3):
-        assert pct(f[n], beta[n] * c / L) < 0.5, (n, f[n], beta[n] * c / L)
+        assert pct(f[n], beta[n] * c / L) < bounds[n], (n, f[n], beta[n] * c / L)
     # the tip inertia matters: without it the first frequency is far higher
     assert f[0] < 0.95 * math.pi * c / (2 * L)
 
@@ -162,8 +174,8 @@ def test_fixed_fixed_axial():
     L, od, id_ = 100.0, 0.100, 0.075
     c = math.sqrt(E / RHO)
     f = np.asarray(drilljax.natural_frequencies(beam_case(L, od, id_))["axial"])
-    for n in (1, 2, 3):
-        assert pct(f[n - 1], n * math.pi * c / L) < 0.5
+    for n, bound in zip((1, 2, 3), (0.039, 0.15, 0.35), strict=True):  # measured 0.026, 0.103, 0.231 %
+        assert pct(f[n - 1], n * math.pi * c / L) < bound, n
 
 
 def test_mesh_convergence():

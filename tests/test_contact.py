@@ -175,7 +175,7 @@ def test_hunt_crossley_restitution(v, alpha):
     e = -float(v_out) / v
     av = alpha * v
     # The integration reproduces the exact Hunt–Crossley COR...
-    assert e == pytest.approx(_hunt_crossley_cor(alpha, v), abs=1e-8)  # measured: <= 1.2e-10
+    assert e == pytest.approx(_hunt_crossley_cor(alpha, v), abs=3e-10)  # measured: 3.6e-12 to 1.19e-10
     # ...which is 1 - alpha v + (alpha v)^2 - ...: Eq. 3 holds to first order only.
     assert abs(e - (1 - av)) <= 1.01 * av**2
     assert abs(e - (1 - av + av**2)) <= 1.2 * av**3

@@ -5,7 +5,7 @@ independent verification (fresh starts, tighter tolerances, halved smoothing, pa
 
 import importlib.util
 import json
-import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -18,7 +18,24 @@ import drilljax
 ROOT = Path(__file__).resolve().parents[1]
 OPT = ROOT / "optimize"
 SCRIPTS = ("a_masses", "b_torsional_damper", "c_clearance", "d_robust_rpm")
-DEFAULT_SMOOTHING = dict(gap=1e-6, sliding_speed=1e-2, angular_speed=1e-2)
+SMOOTHED = ("gap", "sliding_speed", "angular_speed")  # the widths the verification halves
+
+
+def base_settings():
+    """The smoothing widths and tolerances of ``da``, the studies' case, as the case file has them."""
+    d = drilljax.load_case_dict("da")
+    return {k: d["smoothing"][k] for k in SMOOTHED}, d["simulation"]["rtol"], d["simulation"]["atol"]
+
+
+def t_interval(best, other):
+    """95 % Student-t interval of the mean of ``best - other``, computed by scipy (not by `paired`)."""
+    from scipy import stats
+
+    d = np.asarray(best, float) - np.asarray(other, float)
+    if np.all(d == d[0]):  # no spread (the best design is the other one): scipy has no interval
+        return float(d[0]), float(d[0])
+    ci = stats.ttest_rel(np.asarray(best, float), np.asarray(other, float)).confidence_interval(0.95)
+    return float(ci.low), float(ci.high)
 
 
 def load(name):
@@ -109,11 +126,32 @@ def test_paired_confidence_interval():
     assert r["n"] == 16 and r["mean"] == pytest.approx(float(d.mean()))
     assert r["ci95"] == pytest.approx([float(d.mean()) - half, float(d.mean()) + half])
     assert r["improved"] and r["excludes_zero"] and r["relative"] == pytest.approx(float(d.mean() / other.mean()))
-    assert not paired(best, other, maximise=True)["improved"]  # lower is worse for a maximised metric
-    same = paired(other + rng.normal(0, 0.1, 16), other)
-    assert not same["improved"] or same["ci95"][1] < 0
+    up = paired(best, other, maximise=True)  # lower is worse for a maximised metric
+    assert up["excludes_zero"] and not up["improved"] and up["ci95"] == pytest.approx(r["ci95"])
+    # no difference on average: the differences cancel exactly, so the interval straddles 0
+    shift = np.repeat([0.3, -0.3, 0.1, -0.1], 4)
+    same = paired(other + shift, other)
+    assert same["mean"] == pytest.approx(0.0, abs=1e-12)
+    assert same["ci95"][0] < 0 < same["ci95"][1] and same["ci95"] == pytest.approx(t_interval(other + shift, other))
+    assert not same["excludes_zero"] and not same["improved"]
+    assert not paired(other + shift, other, maximise=True)["improved"]
+    # a lower mean alone is not an improvement: differences -3 and +1 (mean -1), t(0.975, 1) = 12.71
+    few = paired(np.array([2.0, 6.0]), np.array([5.0, 5.0]))
+    assert few["mean"] == pytest.approx(-1.0)
+    assert few["ci95"] == pytest.approx([-1.0 - 12.706204736174707 * 2.0, -1.0 + 12.706204736174707 * 2.0])
+    assert not few["excludes_zero"] and not few["improved"]
+    # higher on every start by well over the noise: better for a maximised metric, worse otherwise
+    higher = other + 1.0 + rng.normal(0, 0.1, 16)
+    hi = paired(higher, other, maximise=True)
+    assert hi["ci95"] == pytest.approx(t_interval(higher, other)) and hi["ci95"][0] > 0
+    assert hi["excludes_zero"] and hi["improved"] and hi["better"] == "higher"
+    lo = paired(higher, other)
+    assert lo["excludes_zero"] and not lo["improved"] and lo["better"] == "lower"
     nan = paired(np.array([1.0, np.nan, 2.0]), np.array([1.5, 1.0, np.nan]))
     assert nan["n"] == 1 and not nan["improved"]
+    kept = paired(np.array([1.0, np.nan, 2.0, 4.0]), np.array([1.5, 1.0, np.nan, 3.0]))  # NaN pairs dropped
+    assert kept["n"] == 2 and kept["mean"] == pytest.approx(0.25)
+    assert kept["ci95"] == pytest.approx(t_interval([1.0, 4.0], [1.5, 3.0]))
 
 
 def test_verification_case_is_tighter_and_sharper():
@@ -121,7 +159,7 @@ def test_verification_case_is_tighter_and_sharper():
     v = common().verification_dict(d, (12, 4))
     assert v["simulation"]["rtol"] == pytest.approx(d["simulation"]["rtol"] / 10)
     assert v["simulation"]["atol"] == pytest.approx(d["simulation"]["atol"] / 10)
-    for k in DEFAULT_SMOOTHING:
+    for k in SMOOTHED:
         assert v["smoothing"][k] == pytest.approx(d["smoothing"][k] / 2)
     assert v["smoothing"]["coulomb_decay"] == d["smoothing"]["coulomb_decay"]
     assert (v["simulation"]["lateral_modes"], v["simulation"]["torsional_modes"]) == (12, 4)
@@ -161,27 +199,37 @@ def check_outputs(out: Path, s: dict, name: str):
     assert len(s["history"]) == st["steps"] + 1
     assert 0 <= s["best"]["step"] <= st["steps"]
     v = s["verification"]
-    # the independent re-simulation: fresh starts, tolerances / 10, smoothing widths / 2
+    # the independent re-simulation: fresh starts, tolerances / 10, smoothing widths / 2 (of da's)
+    widths, rtol, atol = base_settings()
     assert v["seed"] != st["seed"]
-    assert float(v["rtol"]) == pytest.approx(1e-7) and float(v["atol"]) == pytest.approx(1e-10)
-    for k, w in DEFAULT_SMOOTHING.items():
+    assert float(v["rtol"]) == pytest.approx(rtol / 10) and float(v["atol"]) == pytest.approx(atol / 10)
+    for k, w in widths.items():
         assert float(v["smoothing"][k]) == pytest.approx(w / 2)
     assert v["starts"] == st["verify_starts"]
+    assert v["ok_starts"] == v["starts"] >= 2  # every quick start runs, so no start is masked below
     assert {"start", "best"} <= set(v["designs"])
     assert set(v["paired"]) == {f"best-{n}" for n in v["designs"] if n != "best"}
-    for comp in v["paired"].values():
+    for d in v["designs"].values():
+        assert len(d["objective_values"]) == v["starts"] and d["failed_starts"] == 0
+        assert d["objective"] == pytest.approx(float(np.mean(d["objective_values"])), rel=1e-12)
+    confirmed = {}  # other design -> whether scipy's interval puts the best design's objective below it
+    for name, comp in v["paired"].items():
+        other = v["designs"][name.split("-", 1)[1]]
         for metric in s["show"]:
             c = comp[metric]
-            assert c["n"] == v["ok_starts"] >= 2
-            lo, hi = c["ci95"]
-            assert lo <= c["mean"] <= hi
-            assert c["excludes_zero"] == (lo > 0 or hi < 0)
-            assert c["improved"] == ((lo > 0) if metric == "bit_rpm_min" else (hi < 0))
+            assert c["n"] == v["starts"]
+            # the paired mean is the difference of the designs' means over the same starts
+            assert c["mean"] == pytest.approx(v["designs"]["best"][metric] - other[metric], rel=1e-9, abs=1e-15)
+        # the objective's interval and verdict, recomputed by scipy from the per-start values
+        lo, hi = t_interval(v["designs"]["best"]["objective_values"], other["objective_values"])
+        c = comp["objective"]
+        assert c["ci95"] == pytest.approx([lo, hi], rel=1e-9, abs=1e-15)
+        assert c["improved"] == (hi < 0) and c["excludes_zero"] == (lo > 0 or hi < 0)
+        confirmed[name] = hi < 0
     checks = [c.split(" ") for c in s["requirement_checks"]]
-    assert checks and s["requirement_met"] == all(v["paired"][c][m]["improved"] for c, m in checks)
-    for d in v["designs"].values():
-        assert len(d["objective_values"]) == v["starts"]
-        assert math.isfinite(d["objective"])
+    assert checks and isinstance(s["requirement_met"], bool)
+    if not all(confirmed[c] for c, m in checks if m == "objective"):
+        assert not s["requirement_met"]  # an objective not confirmed lower fails the requirement
     # best.toml is the best design, in the case the optimiser used
     case = drilljax.load_case(out / "best.toml")
     best = s["best"]
@@ -204,7 +252,33 @@ def quick_a(tmp_path_factory):
 def test_quick_masses_writes_plot_case_and_summary(quick_a):
     out, s, stdout = quick_a
     case = check_outputs(out, s, "a_masses")
-    assert "improvement" in stdout or "best-paper_mode" in stdout
+    # the report says what the summary holds, the paired intervals recomputed from the per-start values
+    lines = stdout.splitlines()
+    st, v = s["settings"], s["verification"]
+    assert lines[0] == f"a_masses: whirl_rms_D; best design at step {s['best']['step']} of {st['steps']}"
+    assert lines[1] == (f"verification ({v['starts']} of {v['starts']} fresh starts, {v['lateral_modes']}/"
+                        f"{v['torsional_modes']} modes, rtol {base_settings()[1] / 10:.0e}, smoothing / 2):")
+    number = r"([-+]?\d[\d.]*(?:e[-+]?\d+)?)"
+    for name, d in v["designs"].items():
+        row = re.fullmatch(rf" *{name}: objective {number} mm, amplitude_D {number} mm",
+                           next(ln for ln in lines if ln.strip().startswith(f"{name}:")))
+        assert row, name
+        assert float(row[1]) == pytest.approx(1e3 * np.mean(d["objective_values"]), rel=6e-4)  # printed to 4 digits
+        assert float(row[2]) == pytest.approx(1e3 * d["amplitude_D"], rel=6e-4)
+    best = v["designs"]["best"]["objective_values"]
+    for other in ("start", "paper_mode"):
+        lo, hi = t_interval(best, v["designs"][other]["objective_values"])
+        mean = float(np.mean(best) - np.mean(v["designs"][other]["objective_values"]))
+        line = next(ln for ln in lines if ln.startswith(f"  best-{other} objective:"))
+        row = re.fullmatch(rf"  best-{other} objective: {number} mm \[{number}, {number}\] \(.*\), "
+                           rf"n = {v['starts']}(.*)", line)
+        assert row, other
+        assert [float(row[i]) for i in (1, 2, 3)] == pytest.approx([1e3 * mean, 1e3 * lo, 1e3 * hi], rel=6e-4)
+        assert row[4] == (", improvement confirmed" if hi < 0 else "")
+    req = next(ln for ln in lines if ln.startswith("requirement ("))
+    assert req.endswith(f": {'met' if s['requirement_met'] else 'NOT met'} "
+                        "(best-paper_mode objective, best-paper_mode amplitude_D)")
+    assert lines[-1] == f"wrote {out / 'best.toml'}, {out / 'convergence.png'}, {out / 'summary.json'}"
     assert set(s["verification"]["designs"]) == {"start", "paper_mode", "best"}
     # the total mass is fixed; every impactor keeps its floor
     assert float(np.sum(np.asarray(case.impactors.masses))) == pytest.approx(286.2, abs=1e-3)

@@ -37,7 +37,9 @@ def da_kxy_modes(da_kxy):
 
 def test_rob_critical_speed_and_shape(rob):
     cs = nearest(forward_rpm(rob), 119.0)
-    assert pct(cs, 119.0) < 2.0  # measured 118.86 rpm
+    # Held to drilljax's measured agreement with the paper (118.859 rpm, 0.119 %) with a 1.5x margin:
+    # a check of drilljax against itself at its recorded accuracy.
+    assert pct(cs, 119.0) < 0.18
     report = drilljax.critical_speeds_report(rob, 100.0, 130.0, shapes=True)
     entry = min((e for e in report if e["whirl"] == "forward"), key=lambda e: abs(e["rpm"] - 119.0))
     assert entry["rpm"] == pytest.approx(cs, rel=1e-12)
@@ -59,7 +61,7 @@ def test_rob_with_half_the_impactor_mass():
     light = drilljax.load_case("rob", [HALF_IMPACTORS])
     assert float(np.sum(light.impactors.masses)) == pytest.approx(143.1)
     cs = nearest(forward_rpm(light), 117.0)
-    assert pct(cs, 117.0) < 2.0  # measured 117.82 rpm
+    assert pct(cs, 117.0) < 1.05  # measured 117.818 rpm (0.70 %), held with a 1.5x margin
     # Impactor weight only stiffens (no inertia in the linear model): less of it, lower speed.
     assert cs < nearest(forward_rpm(drilljax.load_case("rob")), 119.0)
 
@@ -68,7 +70,7 @@ def test_da_critical_speed_is_the_collar_mode(da):
     speeds, shapes = synchronous_modes(da, "forward")
     speeds = np.asarray(speeds) / RPM
     i = int(np.argmin(np.abs(speeds - 91.0)))
-    assert pct(speeds[i], 91.0) < 2.0  # measured 91.24 rpm
+    assert pct(speeds[i], 91.0) < 0.40  # measured 91.242 rpm (0.27 %), held with a 1.5x margin
     M = np.asarray(drilljax.assemble(da)["mass"])
     idx = blocks(da).v
     x = np.asarray(shapes)[:, i]
@@ -88,7 +90,7 @@ def test_da_critical_speed_is_the_collar_mode(da):
 def test_da_long_torsional_critical_speed():
     case = drilljax.load_case("da-long")
     tors = np.asarray(drilljax.critical_speeds_rad(case)["torsional"]) / RPM
-    assert pct(tors[0], 34.0) < 2.0  # measured 33.93 rpm
+    assert pct(tors[0], 34.0) < 0.31  # measured 33.930 rpm (0.20 %), held with a 1.5x margin
 
 
 def test_cross_coupling_destabilises_the_collar_mode(da_kxy_modes, da):
@@ -98,9 +100,11 @@ def test_cross_coupling_destabilises_the_collar_mode(da_kxy_modes, da):
     unstable = np.nonzero(lateral_fwd & (lam.real > 0))[0]
     assert len(unstable) == 1, lam[unstable]
     ev = lam[unstable[0]]
-    assert pct(ev.imag, 9.78) < 5.0  # measured 0.459 + 9.774j
-    assert pct(ev.real, 0.46) < 20.0
-    assert -ev.real / abs(ev) == pytest.approx(-0.05, abs=0.005)  # the paper's zeta = -0.05
+    # measured 0.45899 + 9.77412j: 0.060 % and 0.22 % from the paper's, each held with a 1.5x margin
+    assert pct(ev.imag, 9.78) < 0.09
+    assert pct(ev.real, 0.46) < 0.33
+    # the paper's zeta = -0.05 is its eigenvalue's -0.04698 rounded; measured -0.04691 (0.160 %)
+    assert pct(-ev.real / abs(ev), -0.46 / abs(0.46 + 9.78j)) < 0.24
     # Without the cross coupling every lateral mode is damped.
     m0 = drilljax.complex_modes(da, 93.0)
     lat0 = np.asarray(m0.valid) & (np.asarray(m0.kind_index) == 0)
@@ -110,9 +114,10 @@ def test_cross_coupling_destabilises_the_collar_mode(da_kxy_modes, da):
 def test_reduced_and_full_methods_agree(da_kxy, da_kxy_modes):
     full = drilljax.complex_modes(da_kxy, 93.0, method="full")
     a, b = np.asarray(da_kxy_modes.eigenvalues[:10]), np.asarray(full.eigenvalues[:10])
-    np.testing.assert_allclose(a, b, rtol=1e-3)  # measured 1e-8
+    np.testing.assert_allclose(a, b, rtol=3e-8)  # measured 1.2e-8
     assert np.all(np.asarray(full.valid[:10])) and np.all(np.asarray(da_kxy_modes.valid[:10]))
-    np.testing.assert_allclose(np.asarray(da_kxy_modes.fractions[:10]), np.asarray(full.fractions[:10]), atol=1e-3)
+    # measured 1.1e-16 (round-off); held well above round-off, far below the 1e-3 that shows a mode apart
+    np.testing.assert_allclose(np.asarray(da_kxy_modes.fractions[:10]), np.asarray(full.fractions[:10]), atol=1e-10)
 
 
 def test_campbell_crosses_synchronous_line_at_critical_speeds(rob):
@@ -139,12 +144,13 @@ def test_campbell_crosses_synchronous_line_at_critical_speeds(rob):
         crossing = rpms[k] + t * (rpms[k + 1] - rpms[k])
         ev = branch[k] + t * (branch[k + 1] - branch[k])
         zeta = -ev.real / abs(ev)
-        assert pct(crossing, cs) < 2.0
-        assert crossing < cs
-        assert pct(crossing, cs * np.sqrt(1 - zeta**2)) < 0.05  # measured 118.51 vs 118.52 rpm
-        assert pct(abs(ev) / RPM, cs) < 0.1
-        # the damped frequency there is within 2 % of the critical speed
-        assert pct(ev.imag / RPM, cs) < 2.0
+        # measured: crossing 118.495 rpm, 0.306 % below the critical speed (zeta = 0.0764); the
+        # interpolation on the 1 rpm grid leaves 0.0136 % against cs sqrt(1 - zeta^2) and on |lambda|.
+        # Each held with a 1.5x margin. (The damped frequency at the crossing is the crossing
+        # speed by construction, so it is not checked apart.)
+        assert crossing < cs and pct(crossing, cs) < 0.46
+        assert pct(crossing, cs * np.sqrt(1 - zeta**2)) < 0.021
+        assert pct(abs(ev) / RPM, cs) < 0.021
 
 
 @pytest.fixture(scope="module")

@@ -40,7 +40,15 @@ def test_long_transient_reaches_the_cycle(cycle):
     r = jax.jit(lambda c: simulate(c, window_only=True))(long)
     w = np.asarray(r.outputs["bit_speed"])
     transient = (w.max() - w.min()) / float(long.spin)
-    assert transient == pytest.approx(float(bit_speed_range(vf, orbit.state, orbit.period)), rel=0.01)
+    # measured 2.0267 against the cycle's 2.0214 (+0.26 %), held with a 2x margin
+    assert transient == pytest.approx(float(bit_speed_range(vf, orbit.state, orbit.period)), rel=5e-3)
+    # and it turns at the cycle's period: the mean spacing of the upward crossings of its mid-range
+    # speed over the last second (4 periods), measured 0.203932 against 0.203949 s (-8.2e-5)
+    ts, x = np.asarray(r.ts), w - 0.5 * (w.max() + w.min())
+    k = np.nonzero((x[:-1] < 0) & (x[1:] >= 0))[0]
+    crossings = ts[k] - x[k] * (ts[k + 1] - ts[k]) / (x[k + 1] - x[k])
+    assert len(crossings) == 5
+    assert np.diff(crossings).mean() == pytest.approx(float(orbit.period), rel=2e-4)
 
 
 def test_orbit_gradient_matches_central_differences(cycle):

@@ -143,8 +143,9 @@ def test_gradient_through_the_spin_up():
     g = float(jax.jit(jax.grad(bit_speed_at_end))(91.0))
     h = 1e-3
     fd = (float(f(91.0 + h)) - float(f(91.0 - h))) / (2 * h)
-    # measured 0.05165 rad/s per rpm, 3e-8 from the difference (the top drive, halfway: 0.5 x 2 pi / 60 = 0.0524)
-    assert g > 0 and g == pytest.approx(fd, rel=1e-4)
+    # measured 0.05165 rad/s per rpm, 3.4e-7 (relative) from the difference (2.1e-7 and 6.0e-7 at h = 2e-3
+    # and 5e-4: the adaptive steps' noise in the quotient); the top drive, halfway: 0.5 x 2 pi / 60 = 0.0524
+    assert g > 0 and g == pytest.approx(fd, rel=1e-6)
 
 
 def test_a_run_continued_at_its_end_time_does_not_replay_the_spin_up():
@@ -158,6 +159,6 @@ def test_a_run_continued_at_its_end_time_does_not_replay_the_spin_up():
     second = check(simulate(case, 0.3, y0=first.final, t0=float(first.ts[-1])))
     assert float(second.ts[0]) == pytest.approx(0.3) and float(second.ts[-1]) == pytest.approx(0.6)
     w_whole, w_second = float(whole.outputs["bit_speed"][-1]), float(second.outputs["bit_speed"][-1])
-    assert w_second == pytest.approx(w_whole, rel=1e-5)
+    assert w_second == pytest.approx(w_whole, rel=2e-10)  # measured 6.4e-11 apart
     replayed = check(simulate(case, 0.3, y0=first.final))
     assert abs(float(replayed.outputs["bit_speed"][-1]) - w_whole) > 0.1 * abs(w_whole)
