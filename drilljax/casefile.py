@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import copy
 import math
+import tomllib
 from importlib import resources
 from pathlib import Path
 
 import jax.numpy as jnp
 import tomli_w
-import tomllib
 
 from .case import (
     Bit,
