@@ -71,6 +71,36 @@ def whirl_growth_rate(case: Case, result: Result, point: str):
     return jnp.where(ok, jnp.log(jnp.where(ok, a1 / jnp.where(ok, a0, 1.0), 1.0)) / w, jnp.nan)
 
 
+GROWTH_PIECES = 8  # spans of `whirl_growth_fit`
+
+
+def whirl_growth_fit(case: Case, result: Result, point: str, pieces: int = GROWTH_PIECES):
+    """Growth rate (1/s) of a named point's whirl fitted over the final two windows, with its
+    standard error: the final ``2 window`` seconds are cut into `pieces` equal spans, and the
+    logarithm of the peak radius over each is fitted by a straight line in time (least squares).
+    The standard error comes from the scatter of the peaks about that line (``pieces - 2``
+    degrees of freedom), so a whirl whose size merely fluctuates, as an impacting one does,
+    gets a rate near 0 with an error that covers it, and one growing on an unstable mode a rate
+    many errors above 0. ``(rate, stderr)``, both NaN where the run is shorter than two windows
+    or the point does not move in every span."""
+    if pieces < 3:
+        raise ValueError(f"pieces: need at least 3 spans for a line and its scatter, got {pieces}")
+    r = radius(result, point_rows(case, result, (point,))[point])
+    t, span = result.ts, 2.0 * case.simulation.window
+    start = t[-1] - span
+    piece = jnp.clip(jnp.floor((t - start) / (span / pieces)), 0, pieces - 1)
+    inside = t >= start - 1e-12
+    peaks = jnp.stack([jnp.max(jnp.where(inside & (piece == k), r, 0.0)) for k in range(pieces)])
+    ok = (t[-1] - t[0] >= span - 1e-12) & jnp.all(peaks > 0)
+    y = jnp.log(jnp.where(ok, peaks, 1.0))
+    x = (jnp.arange(pieces) + 0.5) * (span / pieces)
+    x = x - jnp.mean(x)
+    rate = jnp.sum(x * (y - jnp.mean(y))) / jnp.sum(x**2)
+    resid = y - jnp.mean(y) - rate * x
+    stderr = jnp.sqrt(jnp.sum(resid**2) / (pieces - 2) / jnp.sum(x**2))
+    return jnp.where(ok, rate, jnp.nan), jnp.where(ok, stderr, jnp.nan)
+
+
 def whirl_speed(case: Case, result: Result, point: str):
     """Peak lateral speed (m/s) of a named point over the final window: ``r w`` on a circular
     whirl of radius ``r`` at ``w`` rad/s (the paper's velocity plots, Figs 7-9)."""
@@ -185,9 +215,13 @@ SUMMARY_FIELDS = {
     "whirl_speed_mm_s": ("mm/s", "per point: largest lateral speed over the window"),
     "whirl_growth_per_s": ("1/s", "per point: ln(amplitude over the window / over the window before) / window; "
                                   "only where the run holds two windows and the point moves in both"),
+    "whirl_growth_fit_per_s": ("1/s", "per point: [rate, standard error] of a line fitted to ln(peak radius) over "
+                                      "8 spans of the final two windows (metrics.whirl_growth_fit); only where the "
+                                      "run holds two windows and the point moves in every span"),
     "impactor_speed_mm_s": ("mm/s", "per collar point with an impactor: its largest speed relative to the collar "
                                     "over the window"),
     "bit_rpm": ("rpm", "bit speed over the window: min, max, mean"),
+    "top_drive_rpm": ("rpm", "the top-drive speed the bit is compared with (operation.rpm)"),
     "stick_slip": ("1", "true where the bit speed leaves simulation.stick_threshold to "
                         "simulation.overspeed_threshold times the top-drive speed over the window"),
     "impacts": ("1", "contact onsets over the whole run, all impactors"),
@@ -214,13 +248,16 @@ def summary(case: Case, result: Result) -> dict:
     lo, hi, mean = (float(x) / RPM for x in stats)
     rows = point_rows(case, result)
     growth = {p: float(whirl_growth_rate(case, result, p)) for p in rows}
+    fits = {p: [float(x) for x in whirl_growth_fit(case, result, p)] for p in rows}
     return dict(
         amplitude_mm={p: 1e3 * float(amplitude(case, result, p)) for p in rows},
         rms_mm={p: 1e3 * float(rms_radius(case, result, p)) for p in rows},
         whirl_speed_mm_s={p: 1e3 * float(whirl_speed(case, result, p)) for p in rows},
         whirl_growth_per_s={p: g for p, g in growth.items() if np.isfinite(g)},
+        whirl_growth_fit_per_s={p: f for p, f in fits.items() if np.all(np.isfinite(f))},
         impactor_speed_mm_s={p: 1e3 * float(impactor_speed(case, result, p)) for p in impactor_stations(case)},
         bit_rpm=dict(min=lo, max=hi, mean=mean),
+        top_drive_rpm=float(case.operation.rpm),
         stick_slip=bool(stick_slip_flag(case, *stats[:2])),
         impacts=int(impacts(result)),
         impact_rate=float(impact_rate(case, result)),

@@ -196,15 +196,20 @@ def test_long_string_wob_claim_needs_every_member_inside_the_band():
     assert row["drilljax"] is None and not row["agrees"]
     assert f"| {grows.text} | yes | no value | no value |" in rp.markdown_table([row])
     json.dumps(row, allow_nan=False)
-    kxy = {"kxy-none": {"whirl_growth_per_s": {"D": 0.55}, "stick_slip": True, "amplitude_mm": {"D": 400.0}},
-           "kxy": {"whirl_growth_per_s": {"D": 0.01}, "stick_slip": False, "amplitude_mm": {"D": 12.0}}}
+    # growth verdicts: the fitted rate against the one-sided 97.5 % t point of its 6 degrees of
+    # freedom (2.447) times its standard error, from the run's own scatter
+    kxy = {"kxy-none": {"whirl_growth_fit_per_s": {"D": [0.55, 0.01]}, "stick_slip": True,
+                        "amplitude_mm": {"D": 400.0}},
+           "kxy": {"whirl_growth_fit_per_s": {"D": [0.01, 0.02]}, "stick_slip": False, "amplitude_mm": {"D": 12.0}}}
     rows = {r["claim"]: r for r in rp.compare(kxy)}
     unstable = "Kxy = 7 kN/m Coulomb, no dampers: unstable (the whirl at D grows over 6-10 s)"
     stable = "Kxy = 7 kN/m Coulomb with dampers: stable (the whirl at D does not grow over 6-10 s)"
     assert rows[unstable]["agrees"] and rows[stable]["agrees"]
-    kxy["kxy"]["whirl_growth_per_s"]["D"] = 0.3  # growing with dampers: not stable
+    kxy["kxy"]["whirl_growth_fit_per_s"]["D"] = [0.05, 0.02]  # 2.5 errors above 0: growing, not stable
     assert not {r["claim"]: r for r in rp.compare(kxy)}[stable]["agrees"]
-    kxy["kxy"]["whirl_growth_per_s"]["D"] = float("nan")  # no growth rate: no value, not "stable"
+    kxy["kxy"]["whirl_growth_fit_per_s"]["D"] = [0.048, 0.02]  # 2.4 errors: not resolved as growth, stable
+    assert {r["claim"]: r for r in rp.compare(kxy)}[stable]["agrees"]
+    del kxy["kxy"]["whirl_growth_fit_per_s"]["D"]  # no fitted rate (a run too short): no value, not "stable"
     row = {r["claim"]: r for r in rp.compare(kxy)}[stable]
     assert row["drilljax"] is None and not row["agrees"]
 
@@ -240,8 +245,45 @@ def test_a_run_without_the_metric_a_claim_reads_is_an_error():
     """A claim whose run is missing is left out (a partial reproduce); one whose run lacks the
     metric it reads raises, so that a renamed metric cannot silently drop a row."""
     assert rp.compare({}) == []
-    with pytest.raises(KeyError, match="whirl_growth_per_s"):
+    with pytest.raises(KeyError, match="whirl_growth_fit_per_s"):
         rp.compare({"kxy": {"stick_slip": False, "amplitude_mm": {"D": 12.0}}})
+
+
+def _forward_shape_peak(case, rpm):
+    """The forward critical speed nearest `rpm` (rpm) and the depth below A (m) of the largest
+    interior maximum of its deflection in the collar, computed apart from `modal_summary`:
+    scipy's ``K x = Omega^2 (M - G_vw) x`` on the assembled matrices, and the deflection
+    between nodes from the cubic through each element's end deflections and slopes."""
+    import scipy.linalg
+
+    from drilljax import assemble
+    from drilljax.assembly import NODE_DOFS, PSI_V, V
+    from drilljax.modal import blocks
+    from drilljax.reports import node_depths
+
+    mats = {k: np.asarray(v) for k, v in assemble(case).items()}
+    b = blocks(case)
+    lam, X = scipy.linalg.eigh(mats["stiffness"][np.ix_(b.v, b.v)],
+                               mats["mass"][np.ix_(b.v, b.v)] - mats["gyroscopic"][np.ix_(b.v, b.w)])
+    speeds = np.sqrt(lam) * 30.0 / np.pi
+    k = int(np.argmin(np.abs(speeds - rpm)))
+    x = np.zeros(NODE_DOFS * case.n_nodes)
+    x[b.v] = X[:, k]
+    v, slope = x[V::NODE_DOFS], x[PSI_V::NODE_DOFS]  # psi_v = dv/dz
+    z = np.asarray(node_depths(case))
+    top, bottom = case.node("A"), case.node("B")
+    s = np.linspace(0.0, 1.0, 2000, endpoint=False)
+    depth, amp = [], []
+    for e in range(top, bottom):
+        h = z[e + 1] - z[e]
+        depth.append(z[e] + s * h)
+        amp.append(np.abs((1 - 3 * s**2 + 2 * s**3) * v[e] + h * (s - 2 * s**2 + s**3) * slope[e]
+                          + (3 * s**2 - 2 * s**3) * v[e + 1] + h * (s**3 - s**2) * slope[e + 1]))
+    depth, amp = np.concatenate(depth) - z[top], np.concatenate(amp)
+    inner = [j for j in range(1, len(amp) - 1) if amp[j] >= amp[j - 1] and amp[j] >= amp[j + 1]]
+    j = max(inner, key=lambda j: amp[j])
+    nodes = np.abs(v[top:bottom + 1])
+    return speeds[k], depth[j], z[top:bottom + 1] - z[top], nodes / nodes.max()
 
 
 def test_modal_summary_of_the_rob_string():
@@ -249,10 +291,19 @@ def test_modal_summary_of_the_rob_string():
     collar: at 119 rpm it is C, 4.5 m below A (Fig. 6); the least stable root is [re, im]."""
     from drilljax import load_case
 
-    m = rp.modal_summary(load_case("rob"))
+    case = load_case("rob")
+    m = rp.modal_summary(case)
     i = int(np.argmin(np.abs(np.asarray(m["forward_rpm"]) - 119.0)))
     assert m["forward_rpm"][i] == pytest.approx(118.9, abs=0.05)  # measured 118.86 rpm
-    assert m["forward_collar_peak_m"][i] == 4.5
+    # The nodes are 1.5 m apart, so the peak can only be a node: check it against the peak of the
+    # continuous shape, computed apart. Measured: 118.8589 rpm, peak 4.959 m below A, 0.29 m short
+    # of the midpoint to the next node, and |v| at 4.5 m 3.1 % above 6.0 m and 14 % above 3.0 m.
+    rpm, peak, nodes, amp = _forward_shape_peak(case, 119.0)
+    assert m["forward_rpm"][i] == pytest.approx(rpm, rel=1e-9)
+    assert peak == pytest.approx(4.959, abs=0.01)
+    assert m["forward_collar_peak_m"][i] == nodes[np.argmin(np.abs(nodes - peak))] == 4.5
+    j = int(np.nonzero(nodes == 4.5)[0][0])
+    assert amp[j] > 1.02 * amp[j + 1] and amp[j] > 1.09 * amp[j - 1]  # measured 1.031 and 1.142
     assert np.isnan(m["forward_collar_peak_m"][0])  # the pendulum mode bends nowhere inside the collar
     assert len(m["least_stable"]) == 2 and m["rpm"] == 119.0
     assert m["torsional_rpm"] and all(0.0 <= r <= 300.0 for r in m["torsional_rpm"])
@@ -411,9 +462,12 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     assert len(riding) == 3 and len(linear) == 2 and {r["claim"] for r in rows} == ROB_PAIRED | riding | linear
     paired = [r for r in rows if r["claim"] in ROB_PAIRED]
     assert all(r["starts"] == 2 and np.isfinite(r["difference"]) for r in paired)
-    for r in rows:
-        if r["claim"] in riding and "drilljax" in r and r.get("unit") == "mm":
-            assert 1.0 < r["drilljax"] < 30.0  # a whirl of millimetres at B and C
+    # The fixed point of this 6-mode model whirls at 4.763 / 5.146 mm at B / C (measured; the full
+    # model's is 14.3 / 7.6 mm): held to the rows' last digit (the rows round to 1e-3 mm).
+    measured = {"B": 4.763, "C": 5.146}
+    amplitudes = {r["claim"].split(" at ")[1][0]: r["drilljax"] for r in rows
+                  if r["claim"] in riding and r.get("unit") == "mm"}
+    assert amplitudes == pytest.approx(measured, abs=1e-3)
     summaries = json.loads((tmp_path / "summaries.json").read_text())
     assert summaries["rob-d20r"]["impacts"] > 0  # the moving start reaches the 20 mm wall
     assert np.shape(summaries["rob-clearance"]["members"]["amplitude_C"]) == (3, 2)

@@ -94,7 +94,7 @@ def test_energy_lost_equals_dissipated_work():
     assert impacts > 20
     assert E[-1] < 0.8 * E[0]  # the run really dissipates
     balance = np.abs(E + D - E[0]).max() / E[0]
-    assert balance < 1e-4
+    assert balance < 5e-6  # measured 2.2e-6 (60 impacts, 69 % of the energy dissipated)
 
 
 def test_energy_balance_with_the_torsional_damper_spinning_up():
@@ -436,7 +436,8 @@ def test_linear_orbit_matches_frequency_domain_response():
     for p in "BCD":
         n = case.node(p)
         expected = abs(X[pos[6 * n + V]])
-        assert float(amplitude(case, res, p)) == pytest.approx(expected, rel=0.01)  # modal truncation < 1 %
+        # modal truncation: measured -0.21, -0.14, +0.19 % at B, C, D; held with a 1.5x margin
+        assert float(amplitude(case, res, p)) == pytest.approx(expected, rel=3.2e-3), p
 
 
 def test_stacked_operators_are_the_per_plane_equations():
@@ -572,7 +573,7 @@ def test_rob_orbit_centre_drifts_back_at_the_slowest_overdamped_root():
     early, late = centre(8.0), centre(18.0)
     assert early > 5e-3  # an offset of millimetres, not round-off (measured: 16.5 mm at C)
     rate = np.log(late / early) / 10.0
-    assert rate == pytest.approx(root, rel=1e-3), (rate, root)  # measured: 4e-5 apart
+    assert rate == pytest.approx(root, rel=1.1e-4), (rate, root)  # measured: 4.4e-5 apart
 
 
 # The paper's ROB impactors (286 kg, d = 10 mm) cut the whirl at 119 rpm by a third. drilljax's
@@ -686,6 +687,51 @@ def test_whirl_growth_rate_compares_the_last_two_windows():
     steady = Result(ts=ts, outputs={"lateral": jnp.asarray(lateral[::1] * 0 + lateral[-1:])}, final=None, steps=0,
                     result=0, lowest_lateral_eigenvalue=1.0, nodes=tuple(range(case.n_nodes)))
     assert float(whirl_growth_rate(case, steady, "D")) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_whirl_growth_fit_is_a_least_squares_line_through_the_log_peaks():
+    """The fitted growth rate over the final two windows is the slope of ln(peak radius) of its
+    8 spans against their mid-times, with the standard error of an ordinary least-squares slope:
+    checked against numpy's polyfit (and its covariance) on an orbit whose size grows at 0.3 /s
+    while its peaks scatter; an exactly exponential orbit gives the rate with no scatter, a steady
+    one 0, and a run shorter than two windows or a pinned point NaN."""
+    from drilljax.metrics import GROWTH_PIECES, whirl_growth_fit
+    from drilljax.simulate import Result
+
+    case = drilljax.load_case("da", ["simulation.window=1.0"])
+    ts = jnp.linspace(0.0, 4.0, 4001)
+    nodes = tuple(range(case.n_nodes))
+    row = point_rows(case, Result(ts=ts, outputs={}, final=None, steps=0, result=0, lowest_lateral_eigenvalue=1.0,
+                                  nodes=nodes), ("D",))["D"]
+    t, theta = np.asarray(ts), 9.8 * np.asarray(ts)
+
+    def result(size):
+        lateral = np.zeros((t.size, case.n_nodes, 2))
+        lateral[:, row] = size[:, None] * np.stack([np.cos(theta), np.sin(theta)], -1)
+        return Result(ts=ts, outputs={"lateral": jnp.asarray(lateral)}, final=None, steps=0, result=0,
+                      lowest_lateral_eigenvalue=1.0, nodes=nodes)
+
+    rng = np.random.default_rng(0)
+    wobble = 1.0 + 0.05 * rng.standard_normal(t.size)
+    rate, se = (float(x) for x in whirl_growth_fit(case, result(0.01 * np.exp(0.3 * t) * wobble), "D"))
+    span = (t >= 2.0 - 1e-12)
+    piece = np.clip(np.floor((t[span] - 2.0) / (2.0 / GROWTH_PIECES)), 0, GROWTH_PIECES - 1)
+    r = (0.01 * np.exp(0.3 * t) * wobble)[span]
+    peaks = np.array([r[piece == k].max() for k in range(GROWTH_PIECES)])
+    mid = 2.0 + (np.arange(GROWTH_PIECES) + 0.5) * 2.0 / GROWTH_PIECES
+    (slope, _), cov = np.polyfit(mid, np.log(peaks), 1, cov="unscaled")
+    resid = np.log(peaks) - np.polyval((slope, _), mid)
+    assert rate == pytest.approx(slope, rel=1e-12)
+    assert se == pytest.approx(np.sqrt(cov[0, 0] * np.sum(resid**2) / (GROWTH_PIECES - 2)), rel=1e-10)
+    assert se > 0 and abs(rate - 0.3) < 3 * se  # the scatter of the peaks covers the true rate
+    exact, exact_se = (float(x) for x in whirl_growth_fit(case, result(0.01 * np.exp(0.3 * t)), "D"))
+    assert exact == pytest.approx(0.3, rel=1e-3) and exact_se < 1e-3 * exact
+    steady = whirl_growth_fit(case, result(np.full(t.size, 0.01)), "D")
+    assert float(steady[0]) == pytest.approx(0.0, abs=1e-12) and float(steady[1]) == pytest.approx(0.0, abs=1e-12)
+    assert np.isnan(float(whirl_growth_fit(case, result(np.full(t.size, 0.01)), "B")[0]))  # pinned
+    short = Result(ts=ts[:1500], outputs={"lateral": result(np.full(t.size, 0.01)).outputs["lateral"][:1500]},
+                   final=None, steps=0, result=0, lowest_lateral_eigenvalue=1.0, nodes=nodes)
+    assert np.isnan(float(whirl_growth_fit(case, short, "D")[0]))
 
 
 def test_impactor_speed_is_the_peak_relative_speed_at_the_points_station():
