@@ -53,13 +53,9 @@ QUICK_NOTE = (f"`--quick`: every run lasts {QUICK_DURATION:g} s and every ensemb
               "as a full run's are, on these short runs; the ones that count come from `drilljax reproduce` "
               "without `--quick`.")
 CONFIDENCE = 0.95
-# Runs per vmapped batch of an ensemble and device. A sweep's CPU default is one run per batch,
-# which is faster there; reproduce keeps batching each ensemble whole, as it always has, so that
-# its figures stay those the docs quote (a chaotic run rounds differently alone and in a batch).
-ENSEMBLE_BATCH = 64
 
 
-def _overrides(run: Run | Ensemble, quick: bool) -> tuple[str, ...]:
+def run_overrides(run: Run | Ensemble, quick: bool) -> tuple[str, ...]:
     """The run's overrides plus its duration and window (``--quick``: 3 s)."""
     d = load_case_dict(run.case, run.overrides)
     duration = QUICK_DURATION if quick else run.duration
@@ -68,7 +64,7 @@ def _overrides(run: Run | Ensemble, quick: bool) -> tuple[str, ...]:
 
 
 def _case(run: Run | Ensemble, quick: bool):
-    return build(load_case_dict(run.case, _overrides(run, quick)))
+    return build(load_case_dict(run.case, run_overrides(run, quick)))
 
 
 def command(run: Run | Ensemble | SteadyRun | ModalRun, quick: bool = False) -> str:
@@ -84,11 +80,11 @@ def command(run: Run | Ensemble | SteadyRun | ModalRun, quick: bool = False) -> 
         argv = ["sweep", run.case, *(f"--set={o}" for o in run.overrides),
                 f"--grid=impactors.clearance={float(clearance)!r}", "--method=steady", f"--out={run.key}.nc"]
         return shlex.join(["drilljax", *argv])
-    sets = [f"--set={o}" for o in _overrides(run, quick)]
+    sets = [f"--set={o}" for o in run_overrides(run, quick)]
     if isinstance(run, Ensemble):
         values = ",".join(repr(float(v)) for v in run.values)
         argv = ["sweep", run.case, *sets, f"--grid={run.axis}={values}", f"--ensemble={n_members(run, quick)}",
-                f"--seed={ENSEMBLE_SEED}", f"--chunk={ensemble_chunk(_case(run, quick))}", f"--out={run.key}.nc"]
+                f"--seed={ENSEMBLE_SEED}", f"--out={run.key}.nc"]
     else:
         start = [] if run.ensemble is None else ["--random-start=0", f"--seed={ENSEMBLE_SEED}"]
         argv = ["simulate", run.case, *sets, *start, f"--out={run.key}"]
@@ -152,14 +148,6 @@ def ensemble_summary(ds) -> dict:
                 members=members, mean=mean, stderr=stderr)
 
 
-def ensemble_chunk(case) -> int:
-    """Runs per batch of an ensemble of `case`: up to `ENSEMBLE_BATCH` per device, as memory
-    allows (`drilljax.sweep.default_chunk`), which puts each of today's ensembles in one batch."""
-    from .sweep import default_chunk
-
-    return default_chunk(case, max_per_device=ENSEMBLE_BATCH)
-
-
 def run_ensembles(ensembles=ENSEMBLES, quick: bool = False, progress: bool = True) -> dict:
     """Run every ensemble with `drilljax.sweep.sweep`; returns ``{key: ensemble_summary}``."""
     from .sweep import sweep
@@ -170,7 +158,7 @@ def run_ensembles(ensembles=ENSEMBLES, quick: bool = False, progress: bool = Tru
             print(f"reproduce: {e.label} ({n_members(e, quick)} starts x {len(e.values)} values)", file=sys.stderr)
         case = _case(e, quick)
         ds = sweep(case, {e.axis: list(e.values)}, ensemble=n_members(e, quick), seed=ENSEMBLE_SEED,
-                   chunk=ensemble_chunk(case), progress=progress)
+                   progress=progress)
         out[e.key] = ensemble_summary(ds)
     return out
 
@@ -274,6 +262,40 @@ class _Summaries(dict):
         raise _MissingRun(key)
 
 
+def comparison_row(c, value) -> dict:
+    """The comparison table's row of claim `c` (`drilljax.claims.Claim`) given what its
+    ``measure`` returned (see `Claim.kind`)."""
+    if c.kind == "trend":  # None: the runs give no value (e.g. every start of an ensemble failed)
+        row = dict(claim=c.text, paper=c.paper, drilljax=None if value is None else "yes" if value else "no",
+                   agrees=bool(value))
+    elif c.kind == "exceeds":
+        a, b = (np.nan if x is None else float(x) for x in value)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rel = float(np.float64(a) / np.float64(b) - 1.0)
+        v = exceeds_verdict(rel)
+        row = dict(claim=c.text, paper=c.paper, drilljax=_sig(a, 5), versus=_sig(b, 5), unit=c.unit,
+                   deviation=_sig(rel), verdict=v, agrees=v == "holds")
+    elif c.kind == "paired":
+        mean, se, n = value
+        v = verdict(mean, se, n)
+        row = dict(claim=c.text, paper=c.paper, difference=_sig(mean), stderr=_sig(se),
+                   starts=n, unit=c.unit, verdict=v, agrees=v == "holds")
+    else:
+        extra = {}
+        if c.kind == "mean":
+            value, se, n = value
+            extra = dict(stderr=_sig(se), starts=n)
+        if np.isfinite(value):
+            rel = float(value) / float(c.paper) - 1.0
+            row = dict(claim=c.text, paper=c.paper, drilljax=round(float(value), 3), unit=c.unit,
+                       deviation=round(rel, 3), within_25_percent=bool(abs(rel) <= 0.25), **extra)
+        else:  # e.g. an ensemble none of whose starts succeeded
+            row = dict(claim=c.text, paper=c.paper, drilljax=None, unit=c.unit, deviation=None,
+                       within_25_percent=False, **extra)
+    row["kind"] = c.kind  # the claim's kind (`claims.Claim`), which says what the row's fields mean
+    return row
+
+
 def compare(summaries: dict) -> list[dict]:
     """The comparison table's rows for the claims whose runs are in `summaries`. A claim whose run is
     missing is left out (a partial reproduce); one whose run is there but lacks the metric it reads
@@ -285,34 +307,7 @@ def compare(summaries: dict) -> list[dict]:
             value = c.measure(summaries)
         except _MissingRun:
             continue
-        if c.kind == "trend":  # None: the runs give no value (e.g. every start of an ensemble failed)
-            rows.append(dict(claim=c.text, paper=c.paper, drilljax=None if value is None else "yes" if value else "no",
-                             agrees=bool(value)))
-        elif c.kind == "exceeds":
-            a, b = (np.nan if x is None else float(x) for x in value)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                rel = float(np.float64(a) / np.float64(b) - 1.0)
-            v = exceeds_verdict(rel)
-            rows.append(dict(claim=c.text, paper=c.paper, drilljax=_sig(a, 5), versus=_sig(b, 5), unit=c.unit,
-                             deviation=_sig(rel), verdict=v, agrees=v == "holds"))
-        elif c.kind == "paired":
-            mean, se, n = value
-            v = verdict(mean, se, n)
-            rows.append(dict(claim=c.text, paper=c.paper, difference=_sig(mean), stderr=_sig(se),
-                             starts=n, unit=c.unit, verdict=v, agrees=v == "holds"))
-        else:
-            extra = {}
-            if c.kind == "mean":
-                value, se, n = value
-                extra = dict(stderr=_sig(se), starts=n)
-            if np.isfinite(value):
-                rel = float(value) / float(c.paper) - 1.0
-                rows.append(dict(claim=c.text, paper=c.paper, drilljax=round(float(value), 3), unit=c.unit,
-                                 deviation=round(rel, 3), within_25_percent=bool(abs(rel) <= 0.25), **extra))
-            else:  # e.g. an ensemble none of whose starts succeeded
-                rows.append(dict(claim=c.text, paper=c.paper, drilljax=None, unit=c.unit, deviation=None,
-                                 within_25_percent=False, **extra))
-        rows[-1]["kind"] = c.kind  # the claim's kind (`claims.Claim`), which says what the row's fields mean
+        rows.append(comparison_row(c, value))
     return rows
 
 

@@ -1,0 +1,67 @@
+"""Keep what the studies found: ``python optimize/results.py DIR [DIR ...]`` reads each study's
+``DIR/summary.json`` and writes its best design, its start and reference designs and its
+verification settings to ``optimize/results.toml``, which the claims tier re-verifies
+(``drilljax/studies/findings/optimize.py``) and ``optimize/README.md`` quotes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import tomli_w
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results.toml"
+FIELDS = {"masses": "impactors.masses", "clearance": "impactors.clearance",
+          "damper_inertia": "torsional_damper.inertia", "damper_friction": "torsional_damper.friction",
+          "damper_damping": "torsional_damper.damping"}
+METRICS = {"stick_slip": ["stick_slip", "bit_range"]}  # per objective; the whirl objectives: rms and amplitude
+
+
+def overrides(design: dict) -> list[str]:
+    """``--set`` assignments of a design dict of a summary (its free and fixed fields alike)."""
+    out = []
+    for field, key in FIELDS.items():
+        v = design[field]
+        out.append(f"{key}=[{', '.join(f'{m:.6g}' for m in v)}]" if isinstance(v, list) else f"{key}={v:.9g}")
+    return out
+
+
+def entry(summary: dict, commit: str) -> dict:
+    s, v = summary["settings"], summary["verification"]
+    out = dict(command=f"python optimize/{summary['study']}.py --out DIR", commit=commit, case=summary["case"],
+               study_overrides=summary["study_overrides"] + summary["user_overrides"], seed=s["seed"],
+               point="D", metrics=METRICS.get(summary["objective"]["name"], ["rms", "amplitude"]),
+               reference=next(iter(summary["references"]), "start"), verify_starts=v["starts"],
+               verify_duration=v["duration"], verify_window=v["window"],
+               verify_modes=[v["lateral_modes"], v["torsional_modes"]],
+               designs={"start": overrides(summary["start"]),
+                        **{n: overrides(d) for n, d in summary["references"].items()},
+                        "best": overrides(summary["best"])})
+    robust = summary["objective"].get("robust")
+    if robust:
+        out["robust_key"], out["robust_values"] = robust["key"], [float(x) for x in robust["values"]]
+    return out
+
+
+def main(argv: list[str]) -> int:
+    git = ["git", "-C", str(HERE)]
+    commit = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run([*git, "status", "--porcelain", "--untracked-files=no"], capture_output=True,
+                           text=True).stdout.strip()
+    commit = (commit + ("+" if dirty else "")) or "unknown"  # "+": the working tree had uncommitted changes
+    results = tomllib.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+    for folder in argv:
+        summary = json.loads((Path(folder) / "summary.json").read_text())
+        results[summary["study"]] = entry(summary, commit)
+    RESULTS.write_text("# What the optimisation studies found (python optimize/results.py DIR ...); the claims tier\n"
+                       "# re-verifies each design (drilljax/studies/findings/optimize.py).\n" + tomli_w.dumps(results))
+    print(f"wrote {RESULTS}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
