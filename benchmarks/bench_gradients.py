@@ -5,16 +5,16 @@ The case is `da` (9 impactors, torsional damper, Coulomb bit, 32 lateral modes) 
 over the final ``--window`` s; the parameters are the impactor mass distribution (softmax at a
 fixed total) and the clearance, in unconstrained units (10 numbers). Prints, one figure a line:
 
-(a) one forward run (`drilljax.objectives.run`): compile time and steady wall time (the unit of
+(a) one forward run (`drilljax.design.objectives.run`): compile time and steady wall time (the unit of
     "forward-run equivalents" below), and the wall time per run inside a vmapped batch of
     ``2 --batch`` runs (what `spsa` evaluates per round);
-(b) `drilljax.gradients.spsa` with its default stopping rule (16 pairs first, batches of 16
+(b) `drilljax.design.spsa.spsa` with its default stopping rule (16 pairs first, batches of 16
     pairs, the projection rule at ``rel_tol`` 0.25, at most 256 pairs), ``sigma`` ``--sigma``: compile time
     of the batch, then for each of ``--seeds`` fresh seeds the runs, pairs, whether it converged,
     ``||stderr||/||g||``, wall seconds and forward-run equivalents;
-(c) `drilljax.gradients.ad_gradient` in reverse and forward mode: compile time, steady wall
+(c) `drilljax.design.spsa.ad_gradient` in reverse and forward mode: compile time, steady wall
     time, forward-run equivalents, and the guard's verdict (tangent growth, rate, flagged);
-(d) `drilljax.steady.steady_gradient`, if that module provides it (else one line saying so).
+(d) `drilljax.design.gradient.steady_gradient`, if that module provides it (else one line saying so).
 
 Every time is printed as wall and process CPU seconds; forward-run equivalents are the ratio to
 one steady run's. Compile time is the first call's time minus a steady call's. The load is printed;
@@ -35,10 +35,10 @@ import numpy as np
 from jax.flatten_util import ravel_pytree
 
 import drilljax
-from drilljax import objectives
-from drilljax.design import Design, DesignSpace
-from drilljax.ensemble import ensemble_keys
-from drilljax.gradients import _batch_fn, ad_gradient, objective_fn, spsa
+from drilljax.design import objectives
+from drilljax.design.space import Design, DesignSpace
+from drilljax.design.spsa import _batch_fn, ad_gradient, objective_fn, spsa
+from drilljax.simulation.starts import ensemble_keys
 
 
 def line(label: str, value: str):
@@ -133,8 +133,8 @@ def main(argv=None):
             line(f"{mode}: one gradient, steady (guard included)", f"{t2} = {t2.per(t_run)} forward-run equivalents")
             line(f"{mode}: guard", f"growth {e.growth:.3g}, rate {e.growth_rate:.3g}/s, flagged {e.flagged}")
 
-    print("(d) steady-state implicit gradient (drilljax.steady.steady_gradient)")
-    from drilljax.steady import steady_gradient
+    print("(d) steady-state implicit gradient (drilljax.design.gradient.steady_gradient)")
+    from drilljax.design.gradient import steady_gradient
 
     riding = drilljax.replace(case, "impactors.clearance", 0.003)
     for label, base in (("da, clearance 10 mm (fixed point unstable)", case),

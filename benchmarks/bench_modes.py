@@ -58,7 +58,7 @@ def cli_command(case: str) -> list[str]:
     if exe.exists():
         return [str(exe), "modes", case]
     found = shutil.which("drilljax")
-    return [found, "modes", case] if found else [sys.executable, "-m", "drilljax.cli", "modes", case]
+    return [found, "modes", case] if found else [sys.executable, "-m", "drilljax.cli.main", "modes", case]
 
 
 def time_cli(cmd: list[str]) -> float:

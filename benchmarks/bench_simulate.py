@@ -36,8 +36,9 @@ import numpy as np
 from jax.flatten_util import ravel_pytree
 
 import drilljax
-from drilljax.dynamics import build_vector_field, initial_state
-from drilljax.simulate import SOLVERS, flat_term, simulate, solve, time_grid
+from drilljax.simulation.dynamics import build_vector_field
+from drilljax.simulation.simulate import SOLVERS, flat_term, simulate, solve, time_grid
+from drilljax.simulation.starts import initial_state
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from numpy_model import NumpyVectorField  # noqa: E402

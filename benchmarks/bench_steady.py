@@ -1,11 +1,11 @@
 """Steady-state solvers against the transients that reach the same motion.
 
 (a) `da` at 91 rpm with 3 mm clearance (the impactors ride the wall, stably): the fixed-point
-    solve (`drilljax.steady.steady_metrics`) against the transient from steady rotation that
+    solve (`drilljax.analysis.steady.steady_metrics`) against the transient from steady rotation that
     first stays within 1 % of the fixed point's amplitude at D over a 1 s window, and the
     implicit gradient (`jax.grad`) of the amplitude against one more solve.
 (b) a Stribeck stick-slip cycle (no dampers, 4 lateral / 2 torsional modes): shooting
-    (`drilljax.periodic.shoot`) against a 20 s transient.
+    (`drilljax.analysis.periodic.shoot`) against a 20 s transient.
 
 Times are wall seconds after compilation (the first call's extra time is printed as compile).
 Run pinned: ``taskset -c 1 python benchmarks/bench_steady.py``.
@@ -20,11 +20,11 @@ import jax
 import numpy as np
 
 import drilljax as dj
-from drilljax import metrics
-from drilljax.dynamics import build_vector_field
-from drilljax.periodic import orbit_guess, shoot
-from drilljax.simulate import simulate
-from drilljax.steady import steady_metrics
+from drilljax.analysis.periodic import orbit_guess, shoot
+from drilljax.analysis.steady import steady_metrics
+from drilljax.simulation import metrics
+from drilljax.simulation.dynamics import build_vector_field
+from drilljax.simulation.simulate import simulate
 
 
 def timed(fn, *args, repeat=3):

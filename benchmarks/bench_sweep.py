@@ -1,6 +1,6 @@
 r"""Sweep throughput: designs x simulated seconds per wall second, batch by batch.
 
-Runs the batch function `drilljax.sweep.sweep` runs per chunk (`batch_function`:
+Runs the batch function `drilljax.design.sweep.sweep` runs per chunk (`batch_function`:
 `jax.vmap` over designs, split over every JAX device) on batches of ``--batches``
 designs of the ``--case`` (default ``da``: 9 impactors, torsional damper, Coulomb bit),
 each simulated for ``--duration`` s with metrics over the last ``--window`` s,
@@ -44,10 +44,11 @@ from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
 import drilljax
-from drilljax.dynamics import build_vector_field, initial_state
-from drilljax.objectives import metric_arrays
-from drilljax.simulate import simulate, solve
-from drilljax.sweep import batch_function, run_chunk, transient
+from drilljax.design.objectives import metric_arrays
+from drilljax.design.sweep import batch_function, run_chunk, transient
+from drilljax.simulation.dynamics import build_vector_field
+from drilljax.simulation.simulate import simulate, solve
+from drilljax.simulation.starts import initial_state
 
 
 def line(label: str, value: str):

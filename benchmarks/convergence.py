@@ -6,7 +6,7 @@
 import argparse
 
 import drilljax  # noqa: F401
-from drilljax.convergence import format_rows, study
+from drilljax.analysis.convergence import format_rows, study
 
 
 def main():

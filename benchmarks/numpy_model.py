@@ -1,4 +1,4 @@
-r"""A plain-NumPy port of `drilljax.dynamics.VectorField.__call__` on a flat state vector.
+r"""A plain-NumPy port of `drilljax.simulation.dynamics.VectorField.__call__` on a flat state vector.
 
 It exists to drive SciPy's `solve_ivp` with the same right-hand side as the JAX
 model (see `benchmarks/bench_simulate.py`) and as an independent reading of the
@@ -30,9 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drilljax.schema import DAMPING_LAWS
+from drilljax.io.schema import DAMPING_LAWS
 
-# --- smoothing (drilljax.smoothing) -------------------------------------------------------------
+# --- smoothing (drilljax.physics.smoothing) -------------------------------------------------------------
 
 
 def smooth_sign(x, width):
@@ -50,7 +50,7 @@ def smooth_ramp(x, width):
     return width * np.logaddexp(x / width, 0.0)
 
 
-# --- force laws (drilljax.contact, drilljax.bit) ------------------------------------------------
+# --- force laws (drilljax.physics.contact, drilljax.physics.bit) ------------------------------------------------
 
 
 def _dot2(a, b):
@@ -157,8 +157,8 @@ class NumpyVectorField:
     def from_vector_field(cls, vf) -> NumpyVectorField:
         p = {k: float(np.asarray(getattr(vf, k))) for k in _SCALARS}
         p.update({k: np.array(getattr(vf.model, k), dtype=np.float64) for k in _MODAL})
-        p["station_op"] = np.array(vf.station_op, dtype=np.float64)
-        p["point_op"] = np.array(vf.point_op, dtype=np.float64)
+        p["station_op"] = np.array(vf.stations.matrix, dtype=np.float64)
+        p["point_op"] = np.array(vf.points.matrix, dtype=np.float64)
         p["imp_mass"] = np.array(vf.imp_mass, dtype=np.float64)
         p["imp_inertia"] = np.array(vf.imp_inertia, dtype=np.float64)
         return cls(p, int(vf.n_lat), int(vf.n_tor), int(vf.n_imp), str(vf.bit_model), bool(vf.damper_enabled),

@@ -1,54 +1,131 @@
-"""drilljax: differentiable simulation of drillstring lateral whirl and torsional stick-slip
-with impact dampers and a torsional damper.
+"""drilljax: differentiable simulation of drillstring lateral whirl and torsional stick-slip with
+impact dampers and a torsional damper.
 
-The public API is re-exported here; see the README for a tour. A function named like its
-module (`simulate`, `design_gradient`) stands for the function here: ``drilljax.simulate(case)``
-runs a case, ``from drilljax.simulate import time_grid`` reaches the module (but
-``import drilljax.simulate as m`` binds the function: use ``from drilljax import simulate as m``
-only for the function, ``importlib.import_module("drilljax.simulate")`` for the module). Sweeps
-(`drilljax.sweep.sweep`) are not imported here, so that ``import drilljax`` does not load xarray.
+The public API is `__all__`: the names below, each defined in one module of the layered
+sub-packages (`docs/architecture.md`). They are loaded when first used (PEP 562), so that
+``import drilljax`` is quick and pulls in neither JAX nor xarray until something needs them; the
+command line checks a case file before it loads the model. ``from drilljax import simulate`` and
+``drilljax.simulate(case)`` work as usual.
 """
 
-__version__ = "0.1.0"  # the package version of pyproject.toml (tests/test_cli.py checks they agree)
+from __future__ import annotations
 
-from . import _config  # noqa: F401  (enables float64)
-from .assembly import assemble as assemble
-from .assembly import axial_tension as axial_tension
-from .assembly import node_depths as node_depths
-from .attached import attach_impactors as attach_impactors
-from .audit import dissipation_audit as dissipation_audit
-from .cache import enable_compilation_cache as enable_compilation_cache
-from .case import Case as Case
-from .case import get as get
-from .case import replace as replace
-from .casefile import CaseError as CaseError
-from .casefile import builtin_cases as builtin_cases
-from .casefile import load_case as load_case
-from .casefile import load_case_dict as load_case_dict
-from .design import Design as Design
-from .design import DesignSpace as DesignSpace
-from .design_gradient import design_gradient as design_gradient
-from .elements import element_matrices as element_matrices
-from .gradients import GradientEstimate as GradientEstimate
-from .gradients import ad_gradient as ad_gradient
-from .gradients import spsa as spsa
-from .metrics import summary as summary
-from .modal import Modes as Modes
-from .modal import campbell as campbell
-from .modal import complex_modes as complex_modes
-from .modal import critical_speeds_rad as critical_speeds_rad
-from .modal import natural_frequencies as natural_frequencies
-from .modal import synchronous_modes as synchronous_modes
-from .objectives import objective as objective
-from .periodic import orbit_gradient as orbit_gradient
-from .periodic import shoot as shoot
-from .reports import critical_speeds_report as critical_speeds_report
-from .reports import modal_analysis as modal_analysis
-from .simulate import Result as Result
-from .simulate import SimulationError as SimulationError
-from .simulate import check as check
-from .simulate import simulate as simulate
-from .steady import fixed_point as fixed_point
-from .steady import steady_gradient as steady_gradient
-from .steady import steady_metrics as steady_metrics
+import importlib
+from typing import TYPE_CHECKING
 
+from drilljax._version import __version__
+
+# public name -> (module, name there)
+_API = {
+    # case files and the case pytree
+    "load_case": ("drilljax.model.build", "load_case"),
+    "build_case": ("drilljax.model.build", "build"),
+    "load_case_dict": ("drilljax.io.casefile", "load_case_dict"),
+    "builtin_cases": ("drilljax.io.casefile", "builtin_cases"),
+    "to_toml": ("drilljax.io.casefile", "to_toml"),
+    "CaseError": ("drilljax.errors", "CaseError"),
+    "write_atomic": ("drilljax.io.files", "write_atomic"),
+    "Case": ("drilljax.model.case", "Case"),
+    "get": ("drilljax.model.case", "get"),
+    "replace": ("drilljax.model.case", "replace"),
+    # the linear model
+    "assemble": ("drilljax.model.assembly", "assemble"),
+    "axial_tension": ("drilljax.model.assembly", "axial_tension"),
+    "node_depths": ("drilljax.model.assembly", "node_depths"),
+    "element_matrices": ("drilljax.model.elements", "element_matrices"),
+    "natural_frequencies": ("drilljax.model.modal", "natural_frequencies"),
+    "complex_modes": ("drilljax.model.modal", "complex_modes"),
+    "campbell": ("drilljax.model.modal", "campbell"),
+    "critical_speeds_rad": ("drilljax.model.modal", "critical_speeds_rad"),
+    "synchronous_modes": ("drilljax.model.modal", "synchronous_modes"),
+    "Modes": ("drilljax.model.modal", "Modes"),
+    "modal_analysis": ("drilljax.model.reports", "modal_analysis"),
+    "critical_speeds_report": ("drilljax.model.reports", "critical_speeds_report"),
+    "attach_impactors": ("drilljax.model.attached", "attach_impactors"),
+    # simulation
+    "simulate": ("drilljax.simulation.simulate", "simulate"),
+    "check": ("drilljax.simulation.simulate", "check"),
+    "Result": ("drilljax.simulation.simulate", "Result"),
+    "SimulationError": ("drilljax.errors", "SimulationError"),
+    "initial_state": ("drilljax.simulation.starts", "case_initial_state"),
+    "case_start": ("drilljax.simulation.starts", "case_start"),
+    "start_key": ("drilljax.simulation.starts", "start_key"),
+    "ensemble_keys": ("drilljax.simulation.starts", "ensemble_keys"),
+    "summary": ("drilljax.simulation.metrics", "summary"),
+    "point_rows": ("drilljax.simulation.metrics", "point_rows"),
+    "impactor_stations": ("drilljax.simulation.metrics", "impactor_stations"),
+    "window_mask": ("drilljax.simulation.metrics", "window_mask"),
+    "dissipation_audit": ("drilljax.simulation.audit", "dissipation_audit"),
+    "enable_compilation_cache": ("drilljax.simulation.cache", "enable_compilation_cache"),
+    # steady states
+    "fixed_point": ("drilljax.analysis.steady", "fixed_point"),
+    "steady_metrics": ("drilljax.analysis.steady", "steady_metrics"),
+    "steady_gradient": ("drilljax.design.gradient", "steady_gradient"),
+    "shoot": ("drilljax.analysis.periodic", "shoot"),
+    "orbit_gradient": ("drilljax.analysis.periodic", "orbit_gradient"),
+    "convergence_study": ("drilljax.analysis.convergence", "study"),
+    # design
+    "Design": ("drilljax.design.space", "Design"),
+    "DesignSpace": ("drilljax.design.space", "DesignSpace"),
+    "objective": ("drilljax.design.objectives", "objective"),
+    "GradientEstimate": ("drilljax.design.estimate", "GradientEstimate"),
+    "spsa": ("drilljax.design.spsa", "spsa"),
+    "ad_gradient": ("drilljax.design.autodiff", "ad_gradient"),
+    "design_gradient": ("drilljax.design.gradient", "design_gradient"),
+    "sweep": ("drilljax.design.sweep", "sweep"),
+    # figures
+    "save_figure": ("drilljax.plots", "save"),
+}
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name: str):
+    try:
+        module, attr = _API[name]
+    except KeyError:
+        raise AttributeError(f"module 'drilljax' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), attr)
+    globals()[name] = value  # the next access is a plain attribute
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
+if TYPE_CHECKING:  # for type checkers and editors: the same names, imported eagerly
+    from drilljax.analysis.convergence import study as convergence_study  # noqa: F401
+    from drilljax.analysis.periodic import orbit_gradient, shoot  # noqa: F401
+    from drilljax.analysis.steady import fixed_point, steady_metrics  # noqa: F401
+    from drilljax.design.autodiff import ad_gradient  # noqa: F401
+    from drilljax.design.estimate import GradientEstimate  # noqa: F401
+    from drilljax.design.gradient import design_gradient, steady_gradient  # noqa: F401
+    from drilljax.design.objectives import objective  # noqa: F401
+    from drilljax.design.space import Design, DesignSpace  # noqa: F401
+    from drilljax.design.spsa import spsa  # noqa: F401
+    from drilljax.design.sweep import sweep  # noqa: F401
+    from drilljax.errors import CaseError, SimulationError  # noqa: F401
+    from drilljax.io.casefile import builtin_cases, load_case_dict, to_toml  # noqa: F401
+    from drilljax.io.files import write_atomic  # noqa: F401
+    from drilljax.model.assembly import assemble, axial_tension, node_depths  # noqa: F401
+    from drilljax.model.attached import attach_impactors  # noqa: F401
+    from drilljax.model.build import build as build_case  # noqa: F401
+    from drilljax.model.build import load_case  # noqa: F401
+    from drilljax.model.case import Case, get, replace  # noqa: F401
+    from drilljax.model.elements import element_matrices  # noqa: F401
+    from drilljax.model.modal import (  # noqa: F401
+        Modes,
+        campbell,
+        complex_modes,
+        critical_speeds_rad,
+        natural_frequencies,
+        synchronous_modes,
+    )
+    from drilljax.model.reports import critical_speeds_report, modal_analysis  # noqa: F401
+    from drilljax.plots import save as save_figure  # noqa: F401
+    from drilljax.simulation.audit import dissipation_audit  # noqa: F401
+    from drilljax.simulation.cache import enable_compilation_cache  # noqa: F401
+    from drilljax.simulation.metrics import impactor_stations, point_rows, summary, window_mask  # noqa: F401
+    from drilljax.simulation.simulate import Result, check, simulate  # noqa: F401
+    from drilljax.simulation.starts import case_initial_state as initial_state  # noqa: F401
+    from drilljax.simulation.starts import case_start, ensemble_keys, start_key  # noqa: F401

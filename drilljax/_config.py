@@ -4,32 +4,33 @@ many are split off, and a CPU thread pool that cannot wedge.
 **The CPU pool.** With jaxlib 0.10.2, batched LAPACK kernels on the CPU split their batch into
 tasks on XLA's intra-op thread pool and then block that thread until the tasks are done
 (``ParallelBatchMap``). When as many such kernels run at once as the pool has threads, every
-thread waits and none runs the tasks: the process hangs for good, all threads asleep. drilljax
-runs into this whenever a vmapped batch changes the model's matrices, e.g. an spsa gradient or a
-sweep over impactor masses (the impactors' weight changes the stress stiffening and so the
-modal basis): on a 2-core machine, 2 of 3 `optimize/a_masses.py --quick` runs hung, with gdb
-showing both pool threads in ``EigenvalueDecompositionSymmetric`` → ``ParallelBatchMap`` →
-``BlockingCounter::Wait``. With a pool of one thread the kernels run their batch inline and
-cannot block (3 of 3 and again 3 of 3 runs finished).
+thread waits and none runs the tasks: the process hangs for good, all threads asleep, each one
+blocked in a kernel's batch (e.g. ``EigenvalueDecompositionSymmetric`` → ``ParallelBatchMap`` →
+``BlockingCounter::Wait``). drilljax runs into this whenever a vmapped batch changes the model's
+matrices, e.g. an spsa gradient or a sweep over impactor masses (the impactors' weight changes
+the stress stiffening and so the modal basis). With a pool of one thread the kernels run their
+batch inline and cannot block (benchmarks/README.md, "Known problem: the vmapped batch can hang
+on CPU").
 
 So, on the CPU, drilljax sets ``PJRT_NPROC=1`` (the size XLA gives its CPU pools) before the
 backend starts. drilljax's programs are long chains of small operations that gain little from
-that pool; what it costs is parallelism between forced host devices (a sweep sharded over 2 of
-them on 2 cores: 4.76 s against 3.79 s with a pool of two). It is left alone if ``PJRT_NPROC``
-or ``NPROC`` is set already (``PJRT_NPROC`` = the number of cores restores XLA's default), or
-if an accelerator plugin is installed and ``JAX_PLATFORMS`` is not ``cpu``. It only takes
-effect if drilljax is imported before the first JAX computation of the process.
+that pool; what it costs is parallelism between forced host devices, which a sweep sharded over
+them then no longer runs fully in parallel (benchmarks/README.md). It is left alone if
+``PJRT_NPROC`` or ``NPROC`` is set already (``PJRT_NPROC`` = the number of cores restores XLA's
+default), or if an accelerator plugin is installed and ``JAX_PLATFORMS`` is not ``cpu``. It only
+takes effect if drilljax is imported before the first JAX computation of the process.
 
 **Equinox's run-time checks.** `eqx.error_if` raises through a callback into Python by default,
 and JAX does not keep a program with callbacks in its persistent compilation cache
-(`drilljax.cache`). Every diffrax solve that saves at given times checks them that way (that they
-are ordered and inside the interval), so no simulation could be cached. drilljax therefore sets
-``EQX_ON_ERROR=nan`` unless it is set already: a check that fails turns its outputs into NaN
-instead of raising. Those two checks are the only ones in `drilljax.simulate`'s program, and
-drilljax builds its output times ordered and inside the run; its solves run with
-``throw=False`` and report failure in their result codes either way. It takes effect only if
-drilljax is imported before equinox; ``EQX_ON_ERROR=raise`` in the environment restores
-raising, and the cache then skips those programs.
+(`drilljax.simulation.cache`). Every diffrax solve that saves at given times checks them that
+way (that they are ordered and inside the interval), so no simulation could be cached. drilljax
+therefore sets ``EQX_ON_ERROR=nan`` unless it is set already: a check that fails turns its
+outputs into NaN instead of raising. Those two checks are the only ones in the program of
+`drilljax.simulate` (`drilljax.simulation.simulate`), and drilljax builds its output times
+ordered and inside the run; its solves run with ``throw=False`` and report failure in their
+result codes either way. It takes effect only if drilljax is imported before equinox;
+``EQX_ON_ERROR=raise`` in the environment restores raising, and the cache then skips those
+programs.
 """
 
 import importlib.util
@@ -64,5 +65,6 @@ os.environ.setdefault("EQX_ON_ERROR", "nan")  # before equinox is imported: prog
 import jax  # noqa: E402  (after PJRT_NPROC)
 
 jax.config.update("jax_enable_x64", True)
-# Random start i of a seed is the same key however many starts are drawn (`ensemble.start_key`).
+# Random start i of a seed is the same key however many starts are drawn
+# (`drilljax.simulation.starts.start_key`).
 jax.config.update("jax_threefry_partitionable", True)

@@ -1,4 +1,5 @@
-"""Figures (matplotlib, Agg backend). Every function writes one file atomically."""
+"""Figures (matplotlib, Agg backend). Each ``*_figure`` function builds a figure and returns it;
+the function of the same name without the suffix builds it and writes it to a file atomically."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import numpy as np  # noqa: E402
 
 def save(fig, path: str | Path) -> None:
     """Save a figure via a temporary file in the same folder, so no half-written file remains."""
-    from .results import write_atomic
+    from drilljax.io.files import write_atomic
 
     try:
         kind = Path(path).suffix[1:] or "png"
@@ -23,12 +24,17 @@ def save(fig, path: str | Path) -> None:
 
 
 def mode_shapes(entries: list[dict], points: dict[str, float], title: str, path) -> None:
+    """`mode_shapes_figure`, written to `path`."""
+    save(mode_shapes_figure(entries, points, title), path)
+
+
+def mode_shapes_figure(entries: list[dict], points: dict[str, float], title: str):
     """Lateral (and torsional) deflection against depth, like the paper's Figs 6 and 14.
 
     `entries` are critical-speed or mode dicts carrying a ``shape``; `points` maps
     named points to their depth (m).
     """
-    fig, axes = plt.subplots(1, 2, figsize=(9, 6), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 6), sharey=True, constrained_layout=True)
     for e in entries:
         label = f"{e.get('rpm', e.get('frequency_hz', 0) * 60):.1f} rpm {e['kind']}"
         if e.get("whirl"):
@@ -36,7 +42,7 @@ def mode_shapes(entries: list[dict], points: dict[str, float], title: str, path)
         s = e["shape"]
         axes[0].plot(s["lateral"], s["depth_m"], marker=".", label=label)
         axes[1].plot(s["torsional"], s["depth_m"], marker=".", label=label)
-    for ax, xl in zip(axes, ("lateral deflection (normalised)", "torsion (normalised)"), strict=True):
+    for ax, xl in zip(axes, ("lateral deflection (1, normalised)", "torsion (1, normalised)"), strict=True):
         ax.set_xlabel(xl)
         ax.axvline(0, color="0.6", lw=0.5)
         for depth in points.values():
@@ -48,26 +54,35 @@ def mode_shapes(entries: list[dict], points: dict[str, float], title: str, path)
     axes[0].invert_yaxis()
     axes[0].legend(fontsize=8, loc="lower left")
     fig.suptitle(title)
-    save(fig, path)
+    return fig
 
 
 def campbell(rpms, freqs_hz, whirl, kinds, critical, path, title="Campbell diagram") -> None:
+    """`campbell_figure`, written to `path`."""
+    save(campbell_figure(rpms, freqs_hz, whirl, kinds, critical, title), path)
+
+
+def campbell_figure(rpms, freqs_hz, whirl, kinds, critical, title="Campbell diagram"):
     """Damped natural frequencies against spin speed, the synchronous line and critical speeds.
 
     `freqs_hz`, `whirl` and `kinds` are ``(n_speeds, n_modes)``; whirl: +1 forward,
-    -1 backward, 0 not lateral.
+    -1 backward, 0 not lateral. Only the kinds of mode that appear in the speed and frequency
+    range shown are drawn, so that the legend lists what the diagram holds.
     """
     rpms = np.asarray(rpms)
-    fig, ax = plt.subplots(figsize=(8, 6))
+    freqs = np.asarray(freqs_hz)
+    fig, ax = plt.subplots(figsize=(8, 6), constrained_layout=True)
+    fmax = max(rpms.max() / 60.0 * 1.5, 1e-3)
     styles = {1: ("tab:red", "forward whirl"), -1: ("tab:blue", "backward whirl"), 0: ("tab:green", "torsional/axial")}
     for code, (color, label) in styles.items():
-        mask = np.asarray(whirl) == code
-        r = np.broadcast_to(rpms[:, None], mask.shape)
-        ax.scatter(r[mask], np.asarray(freqs_hz)[mask], s=4, color=color, label=label)
-    fmax = max(rpms.max() / 60.0 * 1.5, 1e-3)
+        mask = (np.asarray(whirl) == code) & np.isfinite(freqs) & (freqs <= fmax)
+        if mask.any():
+            r = np.broadcast_to(rpms[:, None], mask.shape)
+            ax.scatter(r[mask], freqs[mask], s=4, color=color, label=label)
     ax.plot(rpms, rpms / 60.0, "k--", lw=1, label="synchronous (1X)")
-    for c in critical:
-        ax.plot(c["rpm"], c["rpm"] / 60.0, "ko", mfc="none")
+    crit = np.array([c["rpm"] for c in critical], dtype=float)
+    if crit.size:
+        ax.plot(crit, crit / 60.0, "ko", mfc="none", ls="none", label="critical speeds")
     ax.set_ylim(0, fmax)
     ax.set_xlim(rpms.min(), rpms.max())
     ax.set_xlabel("top-drive speed (rpm)")
@@ -75,17 +90,27 @@ def campbell(rpms, freqs_hz, whirl, kinds, critical, path, title="Campbell diagr
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, markerscale=3)
-    save(fig, path)
+    return fig
+
+
+CONTACT_BIN = 0.05  # s: the span over which `simulation_overview_figure` averages the contact state
 
 
 def simulation_overview(case, result, path) -> None:
-    """Bit speed, lateral displacement and velocity at B, C, D, contact state: one page."""
-    from .metrics import point_rows
+    """`simulation_overview_figure`, written to `path`."""
+    save(simulation_overview_figure(case, result), path)
+
+
+def simulation_overview_figure(case, result):
+    """Bit speed, lateral displacement and velocity at B, C, D, and the share of impactors in
+    contact (averaged over `CONTACT_BIN`: the state itself switches at every impact): one page."""
+    from drilljax.simulation.metrics import point_rows
 
     t = np.asarray(result.ts)
     out = {k: np.asarray(v) for k, v in result.outputs.items()}
     rows = point_rows(case, result)
-    fig, ax = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    n = 4 if out["contact"].shape[1] else 3
+    fig, ax = plt.subplots(n, 1, figsize=(10, 2.4 * n + 0.6), sharex=True, constrained_layout=True)
     ax[0].plot(t, out["bit_speed"] * 30 / np.pi, lw=0.7, label="bit")
     if case.torsional_damper.enabled:
         ax[0].plot(t, out["damper_speed"] * 30 / np.pi, lw=0.7, label="torsional damper")
@@ -96,49 +121,18 @@ def simulation_overview(case, result, path) -> None:
         ax[2].plot(t, out["lateral_velocity"][:, i, 0] * 1e3, lw=0.7, label=f"{p} (y)")
     ax[1].set_ylabel("displacement (mm)")
     ax[2].set_ylabel("velocity (mm/s)")
-    if out["contact"].shape[1]:
-        ax[3].plot(t, out["contact"].sum(1), lw=0.7)
-    ax[3].set_ylabel("impactors in contact")
-    ax[3].set_xlabel("time (s)")
+    if n == 4:
+        share = out["contact"].mean(1)
+        per_bin = max(1, int(round(CONTACT_BIN / max(float(t[1] - t[0]), 1e-12)))) if t.size > 1 else 1
+        k = share.size // per_bin
+        centres = t[: k * per_bin].reshape(k, per_bin).mean(1)
+        ax[3].step(centres, share[: k * per_bin].reshape(k, per_bin).mean(1), where="mid", lw=0.8)
+        ax[3].set_ylim(-0.02, 1.02)
+        ax[3].set_ylabel(f"in contact (1, {1e3 * CONTACT_BIN:g} ms mean)")
+    ax[-1].set_xlabel("time (s)")
     for a in ax:
         a.grid(alpha=0.3)
         if a.get_legend_handles_labels()[0]:
             a.legend(fontsize=7, loc="upper right")
     fig.suptitle(f"{case.name}: {float(case.operation.rpm):g} rpm")
-    save(fig, path)
-
-
-def impactor_orbits(runs: list[tuple], point: str, title: str, path) -> None:
-    """Per run ``(case, result, label)``: the orbit of the impactor at a named collar point
-    relative to its housing, with the clearance circle, its collision state (1 in contact,
-    0 not) and its y velocity relative to the collar over the final window, like the paper's
-    Figs 12-13."""
-    from .metrics import impactor_stations, window_mask
-
-    fig, ax = plt.subplots(3, len(runs), figsize=(4 * len(runs), 9.5), squeeze=False)
-    for j, (case, res, label) in enumerate(runs):
-        stations = impactor_stations(case, (point,))
-        if point not in stations:
-            raise ValueError(f"no impactor at point {point} (node {case.node(point)})")
-        i = stations[point]
-        t = np.asarray(res.ts)
-        w = np.asarray(window_mask(case, res))
-        rel = np.asarray(res.outputs["impactor_rel"])[w, i] * 1e3
-        c = 1e3 * float(case.impactors.clearance)
-        th = np.linspace(0.0, 2 * np.pi, 200)
-        ax[0, j].plot(c * np.cos(th), c * np.sin(th), "k--", lw=0.6)
-        ax[0, j].plot(rel[:, 0], rel[:, 1], lw=0.4)
-        ax[0, j].set_aspect("equal")
-        ax[0, j].set_xlabel(f"y of impactor - collar at {point} (mm)")
-        ax[0, j].set_ylabel("z (mm)")
-        ax[0, j].set_title(label, fontsize=9)
-        ax[1, j].step(t[w], np.asarray(res.outputs["contact"])[w, i], where="post", lw=0.5)
-        ax[1, j].set_ylim(-0.1, 1.1)
-        ax[1, j].set_ylabel("collision state")
-        ax[2, j].plot(t[w], np.asarray(res.outputs["impactor_rel_velocity"])[w, i, 0], lw=0.4)
-        ax[2, j].set_xlabel("time (s)")
-        ax[2, j].set_ylabel("relative y velocity (m/s)")
-        for a in ax[:, j]:
-            a.grid(alpha=0.3)
-    fig.suptitle(title)
-    save(fig, path)
+    return fig

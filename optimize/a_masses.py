@@ -2,7 +2,7 @@
 
 Starts from the even distribution (9 x 31.8 kg = 286.2 kg) and minimises the whirl at D
 (``whirl_rms`` by default; ``--objective whirl_peak`` for the amplitude) over the final window,
-moving the masses in the softmax space of `drilljax.design.DesignSpace` (total fixed, a floor
+moving the masses in the softmax space of `drilljax.design.space.DesignSpace` (total fixed, a floor
 of 1 kg per impactor) with ``optax.adam``. At 10 mm the synchronous wall-riding fixed point is
 unstable (the impactors chatter), so the gradient is the spsa estimate of the transient
 objective; ``--method auto`` would try the steady state first and fall back to spsa.
@@ -15,7 +15,8 @@ short of it (RMS at D 4.17 mm against 3.33 mm with a constant rate, both verifie
 
 import sys
 
-from common import Settings, Study, main
+from common import main
+from study import Settings, Study
 
 EVEN = "impactors.masses=[31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8]"
 MODE = "impactors.masses=[15.9, 15.9, 31.8, 47.7, 63.6, 47.7, 31.8, 15.9, 15.9]"

@@ -1,10 +1,10 @@
 """(b) Torsional-damper inertia J_A, support friction mu_A and mud damping c_M for the Stribeck case.
 
 The baseline is the paper's run with a Stribeck bit (lambda = 0.02 s/rad), the mode-oriented
-masses at 20 mm clearance and mu_A = 0.35 (`drilljax.paper` run ``st-mu035``; the paper reports a
+masses at 20 mm clearance and mu_A = 0.35 (`drilljax.studies.paper.runs` run ``st-mu035``; the paper reports a
 limit cycle between 77 and 105 rpm), with ``bit.static_torque = 200 N m``. The three damper
 values are moved in the logit space of their bounds (J_A within 0.05-1.2 kg m^2: about the
-most a 226 kg ring inside the 0.15 m collar can have; mu_A and c_M as `drilljax.design`;
+most a 226 kg ring inside the 0.15 m collar can have; mu_A and c_M as `drilljax.design.space`;
 ``--bounds`` to change them) with
 ``optax.adam`` on spsa estimates of the stick-slip severity (``stick_slip``, the RMS relative
 deviation of the bit speed from the top-drive speed over the final window; or
@@ -17,7 +17,8 @@ method does not apply here.
 
 import sys
 
-from common import Settings, Study, main
+from common import main
+from study import Settings, Study
 
 MODE = "impactors.masses=[15.9, 15.9, 31.8, 47.7, 63.6, 47.7, 31.8, 15.9, 15.9]"
 
@@ -38,7 +39,7 @@ STUDY = Study(
     must_beat=(("start", "objective"), ("start", "bit_speed_range")),
     requirement="removes the Stribeck limit cycle or shrinks its amplitude (bit speed range), confirmed by "
                 "the independent re-simulation (paired 95 % CI below zero)",
-    notes="J_A is bounded to 0.05-1.2 kg m^2 (drilljax.design.DesignSpace allows up to 4): a 226 kg ring inside "
+    notes="J_A is bounded to 0.05-1.2 kg m^2 (drilljax.design.space.DesignSpace allows up to 4): a 226 kg ring inside "
           "the 0.15 m collar has at most ~1.3 kg m^2 (226 kg at r = 0.075 m); --bounds damper_inertia=LO:HI "
           "changes it.",
 )

@@ -2,7 +2,7 @@
 
 Same baseline as (a) (even 9 x 31.8 kg at 10 mm). The clearance is moved in the logit space of
 its bounds with ``optax.adam``. ``--method auto`` (default) takes the implicit gradient of the
-synchronous wall-riding fixed point (`drilljax.steady`) wherever that fixed point is converged
+synchronous wall-riding fixed point (`drilljax.analysis.steady`) wherever that fixed point is converged
 and stable (small clearances: it is stable at 3 mm), and the spsa estimate of the transient
 objective wherever it is not (at 10 mm it is unstable and the impactors chatter); ``--method
 spsa`` uses spsa throughout, ``--method steady`` skips the steps where the fixed point is not
@@ -14,7 +14,8 @@ tenth): the optimum lies inside the range, and at a constant rate adam overshot 
 
 import sys
 
-from common import Settings, Study, main
+from common import main
+from study import Settings, Study
 
 EVEN = "impactors.masses=[31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8]"
 

@@ -1,7 +1,7 @@
 """Shared machinery of the optimisation scripts in ``optimize/``: the optimisation loop
 (`run`) and the entry point (`main`). The command line and its checks live in
 ``study.py``, the independent re-simulation in ``verification.py``, and the plot, report
-and file writes in ``outputs.py``; their names are re-exported here.
+and file writes in ``outputs.py``.
 
 Each script describes one `Study` (which design fields are free, the baseline
 case, the reference designs to beat, the default objective and settings) and
@@ -10,10 +10,10 @@ calls `main`. `main` then:
 1. parses and checks the command line **before anything is written** (a bad
    value is one line on stderr naming the option or case key, exit code 2);
 2. optimises the free design fields in the unconstrained space of
-   `drilljax.design.DesignSpace` with ``optax.adam``, one gradient estimate per
-   step: `drilljax.gradients.spsa` on the transient objective (antithetic pairs
+   `drilljax.design.space.DesignSpace` with ``optax.adam``, one gradient estimate per
+   step: `drilljax.design.spsa.spsa` on the transient objective (antithetic pairs
    from common random starts), or, with ``--method steady|auto``, the implicit
-   gradient of the synchronous-whirl fixed point (`drilljax.steady`) where that
+   gradient of the synchronous-whirl fixed point (`drilljax.analysis.steady`) where that
    fixed point is converged *and stable* (``auto`` falls back to spsa wherever
    it is not; ``steady`` skips the step). A flagged estimate is never applied:
    the step is skipped and its reason recorded;
@@ -49,12 +49,11 @@ import shlex
 import sys
 import time
 
-from outputs import _json_default, _metric, _write, machine, plot, report
-from study import QUICK, STUDY_FIELDS, Config, Settings, Study, UsageError, _space, build_parser, configure
-from verification import MAXIMISED, paired, verification_dict, verify
+from outputs import json_default, machine, metric_name, plot, report, write_text
+from study import STUDY_FIELDS, Config, Study, UsageError, configure, design_space
+from verification import verify
 
-__all__ = ["QUICK", "STUDY_FIELDS", "MAXIMISED", "Config", "Settings", "Study", "UsageError", "build_parser",
-           "configure", "main", "paired", "plot", "report", "run", "verification_dict", "verify"]
+__all__ = ["main", "run"]
 
 
 def _f(x):
@@ -79,15 +78,16 @@ def run(study: Study, cfg: Config) -> dict:
     import optax
     from tqdm.auto import tqdm
 
-    from drilljax import objectives as objs
-    from drilljax.casefile import build, load_case_dict, resolve, to_toml
-    from drilljax.design import Design, design_overrides
-    from drilljax.ensemble import ensemble_keys
-    from drilljax.gradients import objective_fn, spsa
+    from drilljax.design import objectives as objs
+    from drilljax.design.space import Design, design_overrides
+    from drilljax.design.spsa import objective_fn, spsa
+    from drilljax.io.casefile import load_case_dict, resolve, to_toml
+    from drilljax.model.build import build
+    from drilljax.simulation.starts import ensemble_keys
 
     args, s = cfg.args, cfg.settings
     t_start = time.time()
-    space = _space(cfg.free, cfg.bounds, cfg.base_dict)
+    space = design_space(cfg.free, cfg.bounds, cfg.base_dict)
     case = build(cfg.base_dict)
     obj = objs.objective(args.objective, args.point)
     if cfg.values is not None:
@@ -106,7 +106,7 @@ def run(study: Study, cfg: Config) -> dict:
 
     steady_vg = None
     if cfg.method in ("steady", "auto"):
-        from drilljax.steady import steady_metrics
+        from drilljax.analysis.steady import steady_metrics
 
         col = f"rms_{args.point}"
 
@@ -223,7 +223,7 @@ def run(study: Study, cfg: Config) -> dict:
         raise RuntimeError("best.toml does not read back as the best design")
 
     summary = dict(
-        study=study.name, title=study.title, requirement=study.requirement,
+        study=study.name, title=study.title, requirement=study.requirement, quick=bool(args.quick),
         command=shlex.join([sys.executable, f"optimize/{study.name}.py", *(cfg_argv(args))]),
         case=args.case, study_overrides=list(study.overrides), user_overrides=list(args.overrides),
         objective=dict(name=obj.name, unit=obj.unit, doc=obj.doc, label=label,
@@ -245,19 +245,19 @@ def run(study: Study, cfg: Config) -> dict:
                                             for n, (v, se, fl) in ref_train.items()},
         history=history, skipped_steps=skipped,
         verification=verification,
-        show=[_metric(k, point) for k in study.show],
-        requirement_met=(all(verification["paired"][f"best-{d}"][_metric(m, point)]["improved"]
+        show=[metric_name(k, point) for k in study.show],
+        requirement_met=(all(verification["paired"][f"best-{d}"][metric_name(m, point)]["improved"]
                              for d, m in study.must_beat)
                          if all(f"best-{d}" in verification["paired"] for d, _ in study.must_beat) else None),
-        requirement_checks=[f"best-{d} {_metric(m, point)}" for d, m in study.must_beat],
+        requirement_checks=[f"best-{d} {metric_name(m, point)}" for d, m in study.must_beat],
         timing=dict(optimisation_s=t_opt, verification_s=t_verify, total_s=time.time() - t_start),
         machine=machine(),
         files=dict(case="best.toml", plot="convergence.png", summary="summary.json"),
         notes=study.notes,
     )
     cfg.out.mkdir(parents=True, exist_ok=True)
-    _write(cfg.out / "best.toml", toml_text)
-    _write(cfg.out / "summary.json", json.dumps(summary, indent=2, default=_json_default))
+    write_text(cfg.out / "best.toml", toml_text)
+    write_text(cfg.out / "summary.json", json.dumps(summary, indent=2, default=json_default))
     plot(summary, cfg.out / "convergence.png")
     return summary
 

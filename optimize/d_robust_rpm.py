@@ -1,6 +1,6 @@
 """(d) A design that is robust over 80-100 rpm: impactor masses and clearance for ``da``.
 
-The objective is `drilljax.objectives.robust` of the whirl at D over the top-drive speeds
+The objective is `drilljax.design.objectives.robust` of the whirl at D over the top-drive speeds
 ``--values`` (default 80, 85, 90, 95, 100 rpm), their mean (``--reduce mean``, default) or worst
 case (``--reduce max``). Each spsa run simulates every speed (vmapped), so a step costs
 ``2 x pairs x speeds`` runs. ``--free`` picks the fields (``masses``, ``clearance`` or both). The
@@ -12,7 +12,8 @@ the reference.
 
 import sys
 
-from common import Settings, Study, main
+from common import main
+from study import Settings, Study
 
 EVEN = "impactors.masses=[31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8, 31.8]"
 MODE = "impactors.masses=[15.9, 15.9, 31.8, 47.7, 63.6, 47.7, 31.8, 15.9, 15.9]"

@@ -20,18 +20,18 @@ def machine() -> dict:
                 devices=[str(d) for d in jax.devices()], python=platform.python_version())
 
 
-def _write(path: Path, text: str):
-    """Write `text` to `path` atomically (`drilljax.results.write_atomic`)."""
-    from drilljax.results import write_atomic
+def write_text(path: Path, text: str):
+    """Write `text` to `path` atomically (`drilljax.io.files.write_atomic`)."""
+    from drilljax.io.files import write_atomic
 
     write_atomic(path, lambda tmp: Path(tmp).write_text(text))
 
 
-def _metric(name: str, point: str) -> str:
+def metric_name(name: str, point: str) -> str:
     return f"amplitude_{point}" if name == "amplitude" else name
 
 
-def _json_default(x):
+def json_default(x):
     import numpy as np
 
     if isinstance(x, (np.floating, np.integer, np.bool_)):
@@ -53,13 +53,24 @@ def _scaled(metric: str, unit: str | None = None):
 
 
 def plot(summary: dict, path: Path):
+    """`convergence_figure`, written to `path`."""
+    import matplotlib.pyplot as plt
+
+    fig = convergence_figure(summary)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def convergence_figure(summary: dict):
     """Convergence plot: the training objective per step (with the reference designs on the
-    training starts), the free design fields, and the verification's paired differences."""
+    training starts), the free design fields (the masses, whose total is fixed, stacked), and the
+    verification's paired differences."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
+    from matplotlib.ticker import MaxNLocator
 
     h = summary["history"]
     steps = np.array([r["step"] for r in h])
@@ -92,12 +103,15 @@ def plot(summary: dict, path: Path):
     k = 1
     if "masses" in free:
         m = np.array([r["design"]["masses"] for r in h])
-        for i in range(m.shape[1]):
-            axes[k].plot(steps, m[:, i], label=str(i + 1))
-        axes[k].set_ylabel("impactor mass (kg)")
+        cmap = plt.get_cmap("viridis", m.shape[1])
+        axes[k].stackplot(steps, m.T, colors=[cmap(i) for i in range(m.shape[1])],
+                          labels=[f"{i + 1}" for i in range(m.shape[1])], alpha=0.9)
+        axes[k].set_ylim(0, summary["total_mass"])
+        axes[k].set_ylabel("impactor masses, stacked (kg)")
         axes[k].set_xlabel("step")
-        axes[k].set_title(f"masses (total {summary['total_mass']:g} kg), impactor 1 at the top", fontsize=9)
-        axes[k].legend(fontsize=6, ncol=m.shape[1], loc="upper left")
+        axes[k].set_title(f"masses (total {summary['total_mass']:g} kg), impactor 1 at the top (bottom band)",
+                          fontsize=9)
+        axes[k].legend(fontsize=6, ncol=m.shape[1], loc="upper left", title="impactor", title_fontsize=6)
         k += 1
     units = {"clearance": ("mm", 1e3), "damper_inertia": ("kg m^2", 1.0), "damper_friction": ("-", 1.0),
              "damper_damping": ("N m s/rad", 1.0)}
@@ -107,6 +121,8 @@ def plot(summary: dict, path: Path):
         axes[k].set_ylabel(f"{f} ({uu})")
         axes[k].set_xlabel("step")
         k += 1
+    for a in axes[:k]:
+        a.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax = axes[k]
     v = summary["verification"]
     labels, means, los, his = [], [], [], []
@@ -125,12 +141,11 @@ def plot(summary: dict, path: Path):
     ax.errorbar(x, means, yerr=[np.abs(means - los), np.abs(his - means)], fmt="o", capsize=4)
     ax.axhline(0, color="k", lw=0.8)
     ax.set_xticks(x, labels, fontsize=7, rotation=25, ha="right")
-    ax.set_ylabel("best - other (% of |other|)")
+    ax.set_ylabel("best - other (%, of |other|)")
     ax.set_title(f"independent re-simulation: {v['ok_starts']} fresh starts, {v['duration']:g} s, {v['lateral_modes']}/"
                  f"{v['torsional_modes']} modes, rtol {v['rtol']:.0e}, smoothing / 2; paired mean, 95 % CI",
                  fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
 def report(summary: dict) -> str:
@@ -160,5 +175,7 @@ def report(summary: dict) -> str:
     met = summary["requirement_met"]
     lines.append(f"requirement ({summary['requirement']}): "
                  f"{'not checked (a reference was dropped)' if met is None else 'met' if met else 'NOT met'} "
-                 f"({', '.join(summary['requirement_checks'])})")
+                 f"({', '.join(summary['requirement_checks'])})"
+                 + ("; a --quick run is a check of the pipeline (a few steps of seconds-long runs), which the "
+                    "requirement is not meant for" if summary.get("quick") else ""))
     return "\n".join(lines)

@@ -1,7 +1,7 @@
 """Keep what the studies found: ``python optimize/results.py DIR [DIR ...]`` reads each study's
 ``DIR/summary.json`` and writes its best design, its start and reference designs and its
 verification settings to ``optimize/results.toml``, which the claims tier re-verifies
-(``drilljax/studies/findings/optimize.py``) and ``optimize/README.md`` quotes."""
+(``drilljax/studies/tier/findings/optimize.py``) and ``optimize/README.md`` quotes."""
 
 from __future__ import annotations
 
@@ -57,8 +57,9 @@ def main(argv: list[str]) -> int:
     for folder in argv:
         summary = json.loads((Path(folder) / "summary.json").read_text())
         results[summary["study"]] = entry(summary, commit)
-    RESULTS.write_text("# What the optimisation studies found (python optimize/results.py DIR ...); the claims tier\n"
-                       "# re-verifies each design (drilljax/studies/findings/optimize.py).\n" + tomli_w.dumps(results))
+    header = ("# What the optimisation studies found (python optimize/results.py DIR ...); the claims tier\n"
+              "# re-verifies each design (drilljax/studies/tier/findings/optimize.py).\n")
+    RESULTS.write_text(header + tomli_w.dumps(results))
     print(f"wrote {RESULTS}")
     return 0
 

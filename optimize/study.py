@@ -51,7 +51,7 @@ class Study:
     - `overrides`: ``KEY=VALUE`` applied to ``--case`` to make the baseline (the start design);
     - `free`: the design fields the optimiser moves (``--free`` may change them if `free_choices`);
     - `references`: name -> overrides (design fields only) of designs to compare against;
-    - `robust`: ``(case key, values)`` for a robust objective (`drilljax.objectives.robust`);
+    - `robust`: ``(case key, values)`` for a robust objective (`drilljax.design.objectives.robust`);
     - `methods`: the gradient methods ``--method`` accepts (the first is the default).
     """
 
@@ -86,7 +86,7 @@ def build_parser(study: Study) -> argparse.ArgumentParser:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a case value of the baseline (after the study's own overrides; repeatable)")
     p.add_argument("--objective", default=study.objective,
-                   help=f"objective to minimise (default {study.objective}); see drilljax.objectives")
+                   help=f"objective to minimise (default {study.objective}); see drilljax.design.objectives")
     p.add_argument("--point", default="D", help="named point of the whirl objectives (default D)")
     p.add_argument("--steps", type=int, help=f"optimiser steps (default {s.steps})")
     p.add_argument("--pairs", type=int, help=f"antithetic pairs per spsa estimate (default {s.pairs})")
@@ -159,7 +159,7 @@ def _positive(name, v, integer=False):
 
 
 def _parse_bounds(items, free):
-    from drilljax.design import SCALARS
+    from drilljax.design.space import SCALARS
 
     out = {}
     for item in items:
@@ -188,8 +188,10 @@ def _parse_bounds(items, free):
 
 def configure(study: Study, argv) -> Config:
     """Parse and check the command line and the cases; raises `UsageError` (nothing is written)."""
-    from drilljax import objectives as objs
-    from drilljax.casefile import CaseError, build, load_case_dict
+    from drilljax.design import objectives as objs
+    from drilljax.errors import CaseError
+    from drilljax.io.casefile import load_case_dict
+    from drilljax.model.build import build
 
     args = build_parser(study).parse_args(argv)
     base = study.quick if args.quick else study.settings
@@ -274,7 +276,7 @@ def configure(study: Study, argv) -> Config:
         raise UsageError(f"--point: the case has no point {args.point!r} (points: {', '.join(dict(case.points))})")
     if "masses" in free and len(base_dict["impactors"]["masses"]) < 2:
         raise UsageError("impactors.masses: the mass distribution needs at least two impactors")
-    space = _space(free, bounds, base_dict)
+    space = design_space(free, bounds, base_dict)
     dropped = {n: "changes a field that is not free" for n, d in refs.items()
                if not _expressible(d, base_dict, free)}  # e.g. the paper's masses with --free clearance
     if "masses" in free:
@@ -300,7 +302,7 @@ def configure(study: Study, argv) -> Config:
 
 def _expressible(ref: dict, base: dict, free) -> bool:
     """Whether a reference design differs from the baseline only in the study's free fields."""
-    from drilljax.design import SCALARS
+    from drilljax.design.space import SCALARS
 
     a, b = copy.deepcopy(ref), copy.deepcopy(base)
     for d in (a, b):
@@ -314,14 +316,14 @@ def _expressible(ref: dict, base: dict, free) -> bool:
 
 
 def _case_value(d: dict, name: str) -> float:
-    from drilljax.design import SCALARS
+    from drilljax.design.space import SCALARS
 
     section, key = SCALARS[name].split(".")
     return float(d[section][key])
 
 
-def _space(free, bounds, base_dict):
-    from drilljax.design import DesignSpace
+def design_space(free, bounds, base_dict):
+    from drilljax.design.space import DesignSpace
 
     default = {n: (lo, hi) for n, lo, hi in DesignSpace(free=()).bounds}
     default.update(bounds)

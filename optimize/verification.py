@@ -60,10 +60,10 @@ def verify(study, cfg, space, obj, zs: dict) -> dict:
     from tqdm.auto import tqdm
 
     import drilljax
-    from drilljax import objectives as objs
-    from drilljax.casefile import build
-    from drilljax.ensemble import ensemble_keys
-    from drilljax.modal import RPM
+    from drilljax.design import objectives as objs
+    from drilljax.model.build import build
+    from drilljax.model.modal import RPM
+    from drilljax.simulation.starts import ensemble_keys
 
     args, s = cfg.args, cfg.settings
     progress = not args.no_progress

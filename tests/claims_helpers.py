@@ -1,11 +1,11 @@
 """Re-measuring the claims record in the test run (the claims tier): one test per measurement, in
-one test file per topic (`drilljax.studies.tier`; pyproject's ``--dist loadfile`` keeps a file on
+one test file per topic (`drilljax.studies.tier.catalogue`; pyproject's ``--dist loadfile`` keeps a file on
 one worker, so the topics share the workers)."""
 
 from __future__ import annotations
 
-from drilljax.studies import tier
-from drilljax.studies.record import BASE, compare, load_record, where_quoted
+from drilljax.studies.tier import catalogue as tier
+from drilljax.studies.tier.record import BASE, compare, load_record, where_quoted
 
 
 def names(topic: str, which: str) -> list[str]:

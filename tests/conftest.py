@@ -6,8 +6,8 @@ import pytest
 jax.config.update("jax_enable_x64", True)
 
 import drilljax  # noqa: E402,F401
-from drilljax.cache import ENV as CACHE_ENV  # noqa: E402
-from drilljax.cache import enable_compilation_cache  # noqa: E402
+from drilljax.simulation.cache import ENV as CACHE_ENV  # noqa: E402
+from drilljax.simulation.cache import enable_compilation_cache  # noqa: E402
 
 
 @pytest.fixture(scope="session", autouse=True)

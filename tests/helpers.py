@@ -8,7 +8,8 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from drilljax.casefile import build, resolve
+from drilljax.io.casefile import resolve
+from drilljax.model.build import build
 
 RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
 STEEL = dict(density=8000.0, youngs_modulus=2.1e11, poisson_ratio=0.3)

@@ -9,11 +9,12 @@ import jax.numpy as jnp
 import numpy as np
 
 import drilljax
-from drilljax.assembly import U, V, W, axial_tension, collar_stations, dof
-from drilljax.cli import main
-from drilljax.dynamics import build_vector_field, initial_state
-from drilljax.paper import MODE  # the paper's mode-oriented masses
-from drilljax.simulate import simulate
+from drilljax.cli.main import main
+from drilljax.model.assembly import U, V, W, axial_tension, collar_stations, dof
+from drilljax.simulation.dynamics import build_vector_field
+from drilljax.simulation.simulate import simulate
+from drilljax.simulation.starts import initial_state
+from drilljax.studies.paper.runs import MODE  # the paper's mode-oriented masses
 
 # Fig. 22's case (mode-oriented masses, d = 20 mm, Kxy = 7 kN/m at 93 rpm), steady rotation, no
 # torsional damper (it acts on torsion only and would only slow the run).
@@ -37,7 +38,7 @@ def _attached_linearisation(vf):
     lat = slice(0, 2 * nl)
     S = np.asarray(m.stiffness_op)[lat, lat]
     D = -np.asarray(m.rate_ops[:n])[lat, lat] + float(vf.spin) * np.asarray(m.rate_ops[n:])[lat, lat]
-    sv, sw = np.asarray(vf.station_op[:ni, lat]), np.asarray(vf.station_op[ni:2 * ni, lat])
+    sv, sw = np.asarray(vf.stations.matrix[:ni, lat]), np.asarray(vf.stations.matrix[ni:2 * ni, lat])
     M = np.eye(2 * nl) + sum(np.einsum("i,ij,ik->jk", np.asarray(vf.imp_mass), s, s) for s in (sv, sw))
     Mi = np.linalg.inv(M)
     A = np.block([[np.zeros((2 * nl, 2 * nl)), np.eye(2 * nl)], [Mi @ S, Mi @ D]])
@@ -55,7 +56,7 @@ def _riding_start(vf, lam, z, amplitude, row_d):
     q, qd = np.asarray(y0.q).copy(), np.asarray(y0.qd).copy()
     q[: 2 * nl] += np.real(scale * zl)
     qd[: 2 * nl] += np.real(scale * lam * zl)
-    op = np.asarray(vf.station_op)
+    op = np.asarray(vf.stations.matrix)
     pos, vel = (op @ q).reshape(3, ni)[:2].T, (op @ qd).reshape(3, ni)[:2].T
     r = np.linalg.norm(pos, axis=-1)
     clearance, whirl = float(vf.clearance), lam.imag

@@ -1,14 +1,15 @@
-"""`drilljax.audit.dissipation_audit`: the split of the dissipated energy by mechanism."""
+"""`drilljax.simulation.audit.dissipation_audit`: the split of the dissipated energy by mechanism."""
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import pytest
 
-from drilljax.audit import MECHANISMS, dissipation_audit
-from drilljax.casefile import build, load_case_dict
-from drilljax.dynamics import build_vector_field, initial_state
-from drilljax.ensemble import case_start, start_key
+from drilljax.io.casefile import load_case_dict
+from drilljax.model.build import build
+from drilljax.simulation.audit import MECHANISMS, dissipation_audit
+from drilljax.simulation.dynamics import build_vector_field
+from drilljax.simulation.starts import case_start, initial_state, start_key
 
 SHORT = ["simulation.duration=0.3", "simulation.window=0.1"]
 NO_MUD = ["sections.drill_pipe.lateral_damping=0.0", "sections.drill_pipe.torsional_damping=0.0",

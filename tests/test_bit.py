@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from drilljax.bit import bit_torque, coulomb_torque, damper_coupling_torque, stribeck_torque
+from drilljax.physics.bit import bit_torque, coulomb_torque, damper_coupling_torque, stribeck_torque
 
 T_STT, RATIO, LAM = 2000.0, 0.8, 0.5  # N m, -, s/rad
 W, DECAY = 1e-3, 0.05  # rad/s

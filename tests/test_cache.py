@@ -1,4 +1,4 @@
-"""The persistent compilation cache (`drilljax.cache`): simulations compile to programs JAX can
+"""The persistent compilation cache (`drilljax.simulation.cache`): simulations compile to programs JAX can
 store, the command line stores them and a later process loads them, with the same results."""
 
 import json
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import drilljax
-from drilljax.cache import _equinox_raises, default_cache_dir, enable_compilation_cache
-from drilljax.simulate import simulate
+from drilljax.simulation.cache import _equinox_raises, default_cache_dir, enable_compilation_cache
+from drilljax.simulation.simulate import simulate
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +53,7 @@ def test_duration_may_be_a_numpy_number_and_t0_an_array(short_da):
 def test_a_number_t0_is_traced_so_continuations_share_one_program():
     """`simulate(..., t0=float(...))` in a loop must not compile once per value: the wrapper makes
     a number `t0` an array before the compiled core. Counted by the core's jit cache."""
-    from drilljax.simulate import _simulate
+    from drilljax.simulation.simulate import _simulate
 
     case = drilljax.load_case("da", ["impactors.enabled=false", "simulation.lateral_modes=4",
                                      "simulation.torsional_modes=2"])
@@ -97,7 +97,7 @@ def test_a_folder_jax_has_is_kept(compilation_cache, tmp_path):
 def _cli(cache, *args):
     env = dict(os.environ, DRILLJAX_CACHE_DIR=str(cache), JAX_EXPLAIN_CACHE_MISSES="1", JAX_LOG_COMPILES="1")
     env.pop("JAX_COMPILATION_CACHE_DIR", None)  # a cache of the caller's would win over DRILLJAX_CACHE_DIR
-    p = subprocess.run([sys.executable, "-m", "drilljax.cli", *args], env=env, capture_output=True, text=True,
+    p = subprocess.run([sys.executable, "-m", "drilljax.cli.main", *args], env=env, capture_output=True, text=True,
                        stdin=subprocess.DEVNULL)
     assert p.returncode == 0, p.stderr[-2000:]
     return p
@@ -131,7 +131,7 @@ def test_drilljax_cache_dir_off_stores_nothing(tmp_path):
     (("--json",), True, 100.0, False),
 ])
 def test_simulate_shows_a_progress_bar_for_long_runs_on_a_terminal(monkeypatch, flags, tty, duration, shown):
-    from drilljax import cli
+    from drilljax.cli import main as cli
 
     args = cli.build_parser().parse_args(["simulate", "da", *flags])
     monkeypatch.setattr(sys.stderr, "isatty", lambda: tty)
@@ -139,7 +139,7 @@ def test_simulate_shows_a_progress_bar_for_long_runs_on_a_terminal(monkeypatch, 
 
 
 def test_progress_and_no_progress_exclude_each_other(capsys):
-    from drilljax import cli
+    from drilljax.cli import main as cli
 
     assert cli.main(["simulate", "da", "--progress", "--no-progress"]) == 2
     assert "not allowed with argument --progress" in capsys.readouterr().err

@@ -7,12 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from drilljax.studies import paper_record, tier
-from drilljax.studies.record import (
+from drilljax.studies.tier import catalogue as tier
+from drilljax.studies.tier import paper as paper_record
+from drilljax.studies.tier.record import (
     BASE,
+    CHANCE,
     K_SIGMA,
+    K_TRANSIENT,
     MARKER,
     ROOT,
+    TRANSIENT_VARIANTS,
     Claim,
     Estimate,
     Measurement,
@@ -43,7 +47,9 @@ def test_record_entry_is_complete(cid):
     assert e["tier"] == ("slow" if any(tier.MEASUREMENTS[n].tier == "slow" for n in c.needs) else "ci")
     if isinstance(e["value"], float):
         assert math.isfinite(e["value"]) and e["uncertainty"] > 0
-        assert e["tolerance"] == pytest.approx(K_SIGMA * e["uncertainty"], rel=1e-12)
+        assert e["k"] == (K_TRANSIENT if e["uncertainty_from"].startswith(("transient", "linear/transient"))
+                          else K_SIGMA)
+        assert e["tolerance"] == pytest.approx(e["k"] * e["uncertainty"], rel=1e-12)
     else:
         assert "exact" in e["uncertainty_from"]
 
@@ -83,8 +89,8 @@ def test_every_stated_slow_claim_has_a_ci_counterpart():
 
 def test_paper_comparison_table_is_the_record():
     """docs/paper-comparison.md's table is rendered from the record (`python -m
-    drilljax.studies.tier table`), row by row."""
-    from drilljax.reproduce import markdown_table
+    drilljax.studies.tier.catalogue table`), row by row."""
+    from drilljax.studies.paper.reproduce import markdown_table
 
     text = (ROOT / "docs" / "paper-comparison.md").read_text()
     table = markdown_table(paper_record.comparison_rows(RECORD))
@@ -117,8 +123,17 @@ def _toy(kind):
     return Measurement("toy", fn, kind, "ci", "toy", "toy")
 
 
+def test_the_tolerance_factors_are_the_t_quantiles_of_their_variant_counts():
+    """K is the two-sided Student t quantile at CHANCE for the number of re-measurements the
+    uncertainty comes from: the transient variants, and six for the others."""
+    from scipy import stats
+
+    assert K_TRANSIENT == pytest.approx(stats.t.ppf(1 - CHANCE / 2, len(TRANSIENT_VARIANTS)), abs=0.005)
+    assert K_SIGMA == pytest.approx(stats.t.ppf(1 - CHANCE / 2, 6), abs=0.02)
+
+
 def test_uncertainty_is_the_rms_change_under_the_variants():
-    from drilljax.studies.record import TRANSIENT_VARIANTS, run_measurement
+    from drilljax.studies.tier.record import run_measurement
 
     m = _toy("transient")
     runs = {"toy": run_measurement(m)}
@@ -126,11 +141,12 @@ def test_uncertainty_is_the_rms_change_under_the_variants():
     e = assess(c, {"toy": m}, runs)
     diffs = np.array([(v.tol - 1.0) + 10 * v.nudge for v in TRANSIENT_VARIANTS])
     assert e["value"] == 1.0 and e["uncertainty"] == pytest.approx(np.sqrt(np.mean(diffs**2)), rel=1e-12)
-    assert e["tolerance"] == pytest.approx(K_SIGMA * e["uncertainty"])
+    assert e["tolerance"] == pytest.approx(K_TRANSIENT * e["uncertainty"])
     assert compare(e, 1.0 + 0.9 * e["tolerance"]) is None
     assert "off by" in compare(e, 1.0 + 1.1 * e["tolerance"])
     flag = assess(Claim("toy.f", "f", "", ("toy",), lambda r: r["toy"]["flag"]), {"toy": m}, runs)
-    assert flag["value"] is True and "every one of 6 variants agrees" in flag["uncertainty_from"]
+    assert flag["value"] is True
+    assert f"every one of {len(TRANSIENT_VARIANTS)} variants agrees" in flag["uncertainty_from"]
     assert compare(flag, False) and compare(flag, True) is None
     mean = assess(Claim("toy.m", "m", "m", ("toy",), lambda r: Estimate(r["toy"]["mean"], r["toy"]["se"])),
                   {"toy": m}, runs)

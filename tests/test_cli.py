@@ -1,4 +1,4 @@
-"""The `drilljax` command line (in process through `drilljax.cli.main`, and once as the
+"""The `drilljax` command line (in process through `drilljax.cli.main.main`, and once as the
 installed console script) and case-file validation through `drilljax.load_case`."""
 
 import importlib.metadata
@@ -15,8 +15,8 @@ import pytest
 import tomli_w
 
 import drilljax
-from drilljax.casefile import CaseError
-from drilljax.cli import main
+from drilljax.cli.main import main
+from drilljax.errors import CaseError
 
 # (--set override, the key the message must name)
 BAD_OVERRIDES = [
@@ -99,7 +99,7 @@ def test_case_file_that_is_not_text_or_has_bad_points(capsys, tmp_path):
     binary = tmp_path / "binary.toml"
     binary.write_bytes(b"\xff\xfe\x00name = 1\n")
     assert_one_line_error(*run(capsys, "case", "show", str(binary)), "binary.toml: not a UTF-8 text file")
-    raw = tomllib.loads(drilljax.casefile.to_toml(drilljax.load_case_dict("rob")))
+    raw = tomllib.loads(drilljax.to_toml(drilljax.load_case_dict("rob")))
     for points in (5, ["a"]):
         raw["points"] = points
         path = tmp_path / "points.toml"
@@ -120,7 +120,7 @@ def test_a_run_shorter_than_one_output_interval_is_refused(capsys, tmp_path):
 
 def test_invalid_case_file(capsys, tmp_path):
     """A well-formed file with a physical error and one with a missing required key."""
-    text = drilljax.casefile.to_toml(drilljax.load_case_dict("rob"))
+    text = drilljax.to_toml(drilljax.load_case_dict("rob"))
     raw = tomllib.loads(text)
     raw["sections"]["drill_collar"]["outer_diameter"] = 0.05  # below its 0.075 bore
     path = tmp_path / "thin.toml"
@@ -307,6 +307,22 @@ def test_modes_shapes_and_text(capsys, rob):
     assert out.startswith("case rob at 119 rpm") and "critical speeds in 0-300 rpm:" in out
     assert "lateral forward" in out
     assert "slowest overdamped root: re -0.0631 1/s (time constant 15.8 s;" in out
+    # The least stable root of rob is its undamped first axial mode, the 36th by frequency: the line says so
+    res = json.loads(run(capsys, "modes", "rob", "--json", "--count", "40")[1])
+    ls = res["least_stable"]
+    assert res["modes"][ls["mode"]]["eigenvalue"] == ls["eigenvalue"] and res["modes"][ls["mode"]]["kind"] == "axial"
+    line = next(x for x in out.splitlines() if x.startswith("least stable root"))
+    assert f"mode {ls['mode']} (axial), beyond the 3 listed: --count {ls['mode'] + 1} lists it" in line
+    rc, out, _ = run(capsys, "modes", "rob", "--count", str(ls["mode"] + 1))
+    listed = next(x for x in out.splitlines() if x.startswith(f"{ls['mode']:3d} "))
+    assert "axial" in listed and f"mode {ls['mode']}: stable" not in out  # tied to the listed row
+    assert f", mode {ls['mode']} (undamped" in out
+
+
+def test_a_pinned_point_is_reported_as_pinned(capsys):
+    """da pins the collar laterally at A and B: the summary line says B is pinned instead of 0.00 mm."""
+    rc, out, _ = run(capsys, "simulate", "da", "--duration", "0.2", "--no-progress")
+    assert rc == 0 and "B pinned" in out and "B 0.00 mm" not in out and " D " in out
 
 
 def test_plots_are_png(capsys, tmp_path):
@@ -345,7 +361,7 @@ def test_campbell_text_names_what_it_lists(capsys):
 def _console_command() -> list[str]:
     """The installed `drilljax` script, or the module where it is not on the PATH."""
     exe = shutil.which("drilljax")
-    return [exe] if exe else [sys.executable, "-m", "drilljax.cli"]
+    return [exe] if exe else [sys.executable, "-m", "drilljax.cli.main"]
 
 
 def test_console_script():
@@ -375,8 +391,8 @@ def test_outputs_get_the_usual_permissions(tmp_path):
     ``open(path, "w")`` would leave them under the umask, not owner-only like their temporary file."""
     import matplotlib.pyplot as plt
 
+    from drilljax.io.files import write_atomic
     from drilljax.plots import save
-    from drilljax.results import write_atomic
 
     old = os.umask(0o022)
     try:

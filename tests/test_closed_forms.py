@@ -12,7 +12,7 @@ import pytest
 from helpers import STEEL, beam_case, cowper, euler_bernoulli_pp, pct, timoshenko_pp, torsion_tip_roots, tube
 
 import drilljax
-from drilljax.elements import PLANE_V
+from drilljax.model.elements import PLANE_V
 
 E, NU, RHO = STEEL["youngs_modulus"], STEEL["poisson_ratio"], STEEL["density"]
 G = E / (2 * (1 + NU))

@@ -1,5 +1,7 @@
 """Contact laws: elliptic integrals, Hertz constant and stiffness, impact forces."""
 
+import dataclasses
+
 import diffrax
 import jax
 import jax.numpy as jnp
@@ -8,7 +10,7 @@ import pytest
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
-from drilljax.contact import (
+from drilljax.physics.contact import (
     DAMPING_LAWS,
     _log_axis_ratio,
     _log_ratio,
@@ -155,7 +157,7 @@ def _rebound_speed(v, alpha):
     def rhs(t, y, args):
         f = impact_forces(jnp.array([C0 + y[0], 0.0]), jnp.array([y[1], 0.0]), 0.0, 0.0, C0, K_HZ, alpha, 0.0,
                           R1, R2, gap_width=gap, speed_width=1e-3)
-        return jnp.array([y[1], f["force_on_impactor"][0] / mass])
+        return jnp.array([y[1], f.force_on_impactor[0] / mass])
 
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(rhs), diffrax.Dopri8(), 0.0, 8.0 * delta_max / v, 1e-3 * delta_max / v,
@@ -186,8 +188,8 @@ def test_action_reaction_and_paper_equations():
     rel_vel = v_i - v_d
     widths = dict(gap_width=1e-13, speed_width=1e-12)  # tight widths: compare with the non-smooth paper law
     f = _forces(rel_pos, rel_vel, w_d, w_i, **widths)
-    np.testing.assert_array_equal(f["force_on_collar"], -f["force_on_impactor"])
-    np.testing.assert_allclose(f["torque_on_collar"] / R2, -f["torque_on_impactor"] / R1, rtol=1e-14)
+    np.testing.assert_array_equal(f.force_on_collar, -f.force_on_impactor)
+    np.testing.assert_allclose(f.torque_on_collar / R2, -f.torque_on_impactor / R1, rtol=1e-14)
 
     # Eqs 5–18 transcribed literally, with angles.
     k, alpha, mu = K_HZ, 0.3, 0.4
@@ -204,12 +206,12 @@ def test_action_reaction_and_paper_equations():
     s = np.sign(v_tq - v_tp)
     f_dy = el * np.cos(beta) + c * dd * np.cos(beta_c) - normal * mu * np.cos(beta + np.pi / 2) * s
     f_dz = el * np.sin(beta) + c * dd * np.sin(beta_c) - normal * mu * np.sin(beta + np.pi / 2) * s
-    np.testing.assert_allclose(f["force_on_collar"], np.stack([f_dy, f_dz], -1), rtol=1e-9, atol=1e-9 * el.max())
-    np.testing.assert_allclose(f["torque_on_collar"], -R2 * mu * normal * s, rtol=1e-9)
-    np.testing.assert_allclose(f["torque_on_impactor"], R1 * mu * normal * s, rtol=1e-9)
-    np.testing.assert_allclose(f["normal_force"], normal, rtol=1e-9)
-    np.testing.assert_allclose(f["penetration"], delta, rtol=1e-7)
-    np.testing.assert_allclose(f["slip_speed"], v_tq - v_tp, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(f.force_on_collar, np.stack([f_dy, f_dz], -1), rtol=1e-9, atol=1e-9 * el.max())
+    np.testing.assert_allclose(f.torque_on_collar, -R2 * mu * normal * s, rtol=1e-9)
+    np.testing.assert_allclose(f.torque_on_impactor, R1 * mu * normal * s, rtol=1e-9)
+    np.testing.assert_allclose(f.normal_force, normal, rtol=1e-9)
+    np.testing.assert_allclose(f.penetration, delta, rtol=1e-7)
+    np.testing.assert_allclose(f.slip_speed, v_tq - v_tp, rtol=1e-12, atol=1e-15)
 
 
 def test_no_force_out_of_contact():
@@ -223,7 +225,7 @@ def test_no_force_out_of_contact():
                     rng.normal(0, 10, 32), rng.normal(0, 10, 32))
         for key in ["force_on_collar", "force_on_impactor", "torque_on_collar", "torque_on_impactor",
                     "normal_force"]:
-            assert np.max(np.abs(f[key])) <= tol, (depth, key)
+            assert np.max(np.abs(getattr(f, key))) <= tol, (depth, key)
 
 
 @pytest.mark.parametrize("along", DAMPING_LAWS)
@@ -232,25 +234,25 @@ def test_friction_and_damping_dissipate_elastic_conserves(along):
     rel_vel = v_i - v_d
     f = _forces(rel_pos, rel_vel, w_d, w_i, **WIDTHS, damping_along=along)
     el = _forces(rel_pos, rel_vel, w_d, w_i, alpha=0.0, mu=0.0)  # the elastic part alone
-    power = (np.sum(f["force_on_collar"] * v_d, -1) + f["torque_on_collar"] * w_d
-             + np.sum(f["force_on_impactor"] * v_i, -1) + f["torque_on_impactor"] * w_i)
-    p_el = np.sum(el["force_on_collar"] * v_d, -1) + np.sum(el["force_on_impactor"] * v_i, -1)
+    power = (np.sum(f.force_on_collar * v_d, -1) + f.torque_on_collar * w_d
+             + np.sum(f.force_on_impactor * v_i, -1) + f.torque_on_impactor * w_i)
+    p_el = np.sum(el.force_on_collar * v_d, -1) + np.sum(el.force_on_impactor * v_i, -1)
     p_diss = power - p_el
     assert np.all(p_diss <= 1e-12 * np.abs(power).max())
     # ... and equals -(c |v|^2 + mu N slip sign(slip)), v the damped velocity: all of rel_vel or its normal part.
-    c = 1.5 * 0.3 * K_HZ * f["penetration"] ** 1.5
+    c = 1.5 * 0.3 * K_HZ * f.penetration ** 1.5
     n = rel_pos / np.linalg.norm(rel_pos, axis=-1, keepdims=True)
     damped_sq = np.sum(rel_vel**2, -1) if along == "relative_velocity" else np.sum(rel_vel * n, -1) ** 2
     expected = -(c * damped_sq
-                 + 0.4 * f["normal_force"] * f["slip_speed"] * np.tanh(f["slip_speed"] / WIDTHS["speed_width"]))
+                 + 0.4 * f.normal_force * f.slip_speed * np.tanh(f.slip_speed / WIDTHS["speed_width"]))
     np.testing.assert_allclose(p_diss, expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
     # The law reports that power itself (the simulator integrates it as the dissipated energy).
-    np.testing.assert_allclose(f["dissipated_power"], -p_diss, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
-    assert np.all(f["dissipated_power"] >= 0.0)
+    np.testing.assert_allclose(f.dissipated_power, -p_diss, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+    assert np.all(f.dissipated_power >= 0.0)
 
     # Elastic force = -grad of a potential: its Jacobian is symmetric (curl-free), including near onset.
     def elastic(p):
-        return _forces(p, jnp.zeros(2), 0.0, 0.0, alpha=0.0, mu=0.0)["force_on_impactor"]
+        return _forces(p, jnp.zeros(2), 0.0, 0.0, alpha=0.0, mu=0.0).force_on_impactor
 
     jac = jax.jit(jax.vmap(jax.jacfwd(elastic)))
     points = np.concatenate([rel_pos[:8], [[C0, 0.0], [0.6 * (C0 - 1e-7), -0.8 * (C0 - 1e-7)]]])
@@ -269,22 +271,22 @@ def test_damping_laws_differ_only_in_the_sideways_damping():
     paper = _forces(rel_pos, rel_vel, w_d, w_i, damping_along="relative_velocity", **WIDTHS)
     normal = _forces(rel_pos, rel_vel, w_d, w_i, damping_along="normal", **WIDTHS)
     for key in ("normal_force", "torque_on_collar", "torque_on_impactor", "slip_speed", "penetration"):
-        np.testing.assert_array_equal(paper[key], normal[key])
+        np.testing.assert_array_equal(getattr(paper, key), getattr(normal, key))
     d = np.linalg.norm(rel_pos, axis=-1)
     n = rel_pos / d[:, None]
     t = np.stack([-n[:, 1], n[:, 0]], -1)
-    c = 1.5 * 0.3 * K_HZ * paper["penetration"] ** 1.5
+    c = 1.5 * 0.3 * K_HZ * paper.penetration ** 1.5
     v_t = np.sum(rel_vel * t, -1)
-    np.testing.assert_allclose(paper["force_on_collar"] - normal["force_on_collar"], (c * v_t)[:, None] * t,
-                               rtol=1e-12, atol=1e-12 * np.abs(paper["force_on_collar"]).max())
+    np.testing.assert_allclose(paper.force_on_collar - normal.force_on_collar, (c * v_t)[:, None] * t,
+                               rtol=1e-12, atol=1e-12 * np.abs(paper.force_on_collar).max())
     # Net moment about the origin of the forces at the centres (collar at 0, impactor at rel_pos) and the torques.
     def moment(f):
-        fi = f["force_on_impactor"]
-        return rel_pos[:, 0] * fi[:, 1] - rel_pos[:, 1] * fi[:, 0] + f["torque_on_collar"] + f["torque_on_impactor"]
+        fi = f.force_on_impactor
+        return rel_pos[:, 0] * fi[:, 1] - rel_pos[:, 1] * fi[:, 0] + f.torque_on_collar + f.torque_on_impactor
 
-    tangential = paper["torque_on_impactor"] / R1  # signed friction force along t on the impactor
+    tangential = paper.torque_on_impactor / R1  # signed friction force along t on the impactor
     offset = (d - C0) * tangential
-    scale = float(d.max() * np.abs(paper["force_on_collar"]).max())
+    scale = float(d.max() * np.abs(paper.force_on_collar).max())
     np.testing.assert_allclose(moment(normal), offset, rtol=1e-9, atol=1e-12 * scale)
     np.testing.assert_allclose(moment(paper), offset - d * c * v_t, rtol=1e-9, atol=1e-12 * scale)
     assert np.median(np.abs(d * c * v_t)) > 100 * np.median(np.abs(offset))  # the paper's couple is not small
@@ -292,8 +294,8 @@ def test_damping_laws_differ_only_in_the_sideways_damping():
     head_on = np.sum(rel_vel * n, -1)[:, None] * n
     a = _forces(rel_pos, head_on, w_d, w_i, damping_along="relative_velocity", **WIDTHS)
     b = _forces(rel_pos, head_on, w_d, w_i, damping_along="normal", **WIDTHS)
-    np.testing.assert_allclose(a["force_on_collar"], b["force_on_collar"], rtol=1e-12,
-                               atol=1e-12 * np.abs(a["force_on_collar"]).max())
+    np.testing.assert_allclose(a.force_on_collar, b.force_on_collar, rtol=1e-12,
+                               atol=1e-12 * np.abs(a.force_on_collar).max())
     with pytest.raises(ValueError, match="damping_along"):
         _forces(rel_pos, rel_vel, w_d, w_i, damping_along="tangent", **WIDTHS)
 
@@ -312,11 +314,11 @@ def test_rolling_impactor_dissipates_only_under_the_papers_damping():
     w_i = (w_d * R2 - omega * d) / R1  # no slip: omega_D R2 - omega_I R1 - rel_vel . t = 0
     paper = _forces(rel_pos, rel_vel, w_d, w_i, damping_along="relative_velocity", **WIDTHS)
     normal = _forces(rel_pos, rel_vel, w_d, w_i, damping_along="normal", **WIDTHS)
-    np.testing.assert_allclose(paper["slip_speed"], 0.0, atol=1e-15)
-    c = 1.5 * 0.3 * K_HZ * paper["penetration"] ** 1.5
-    np.testing.assert_allclose(paper["dissipated_power"], c * (omega * d) ** 2, rtol=1e-12)
-    assert float(np.min(paper["dissipated_power"])) > 0.1  # W
-    np.testing.assert_allclose(normal["dissipated_power"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(paper.slip_speed, 0.0, atol=1e-15)
+    c = 1.5 * 0.3 * K_HZ * paper.penetration ** 1.5
+    np.testing.assert_allclose(paper.dissipated_power, c * (omega * d) ** 2, rtol=1e-12)
+    assert float(np.min(paper.dissipated_power)) > 0.1  # W
+    np.testing.assert_allclose(normal.dissipated_power, 0.0, atol=1e-12)
 
 
 def test_gradients_finite_and_match_fd():
@@ -324,7 +326,7 @@ def test_gradients_finite_and_match_fd():
     def f_all(rel_pos, rel_vel, w_d, w_i, clearance):
         f = impact_forces(rel_pos, rel_vel, w_d, w_i, clearance, K_HZ, 0.3, 0.4, R1, R2, gap_width=1e-6,
                           speed_width=1e-3)
-        return jnp.concatenate([f["force_on_collar"], f["torque_on_collar"][None], f["normal_force"][None]])
+        return jnp.concatenate([f.force_on_collar, f.torque_on_collar[None], f.normal_force[None]])
 
     jacs = {jac: jax.jit(jac(f_all, argnums=(0, 1, 2, 3, 4))) for jac in (jax.jacfwd, jax.jacrev)}
 
@@ -366,8 +368,8 @@ def test_jit_vmap_batch_of_impactors():
 
     batched = jax.jit(one)(rel_pos, rel_vel, w_d, w_i, k, alpha, r1)  # broadcasting over the impactor axis
     mapped = jax.jit(jax.vmap(one))(rel_pos, rel_vel, w_d, w_i, k, alpha, r1)
-    for key in batched:
-        np.testing.assert_allclose(batched[key], mapped[key], rtol=1e-14, err_msg=key)
-        assert batched[key].shape == ((6, 2) if key.startswith("force") else (6,)), key
-    g = jax.grad(lambda a: jnp.sum(one(rel_pos, rel_vel, w_d, w_i, k, a, r1)["torque_on_collar"]))(alpha)
+    for key in (f.name for f in dataclasses.fields(batched)):
+        np.testing.assert_allclose(getattr(batched, key), getattr(mapped, key), rtol=1e-14, err_msg=key)
+        assert getattr(batched, key).shape == ((6, 2) if key.startswith("force") else (6,)), key
+    g = jax.grad(lambda a: jnp.sum(one(rel_pos, rel_vel, w_d, w_i, k, a, r1).torque_on_collar))(alpha)
     assert g.shape == (6,) and np.all(np.isfinite(g))

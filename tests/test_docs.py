@@ -1,6 +1,6 @@
 from pathlib import Path
 
-from drilljax.schema import reference_markdown
+from drilljax.io.schema import reference_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -35,7 +35,7 @@ def test_readme_python_names_exist():
 
 def test_outputs_list_the_summary_fields():
     """docs/outputs.md's table of `drilljax simulate --json` is `metrics.SUMMARY_FIELDS`, row by row."""
-    from drilljax.metrics import SUMMARY_FIELDS
+    from drilljax.simulation.metrics import SUMMARY_FIELDS
 
     text = (ROOT / "docs" / "outputs.md").read_text()
     for key, (unit, meaning) in SUMMARY_FIELDS.items():
@@ -64,7 +64,8 @@ def test_readme_example_string_runs(tmp_path):
     assert [c.split()[1] for c in commands] == ["modes", "simulate"]
     for c in commands:
         argv = c.split()[1:]
-        p = subprocess.run([sys.executable, "-m", "drilljax.cli", *argv], cwd=tmp_path, capture_output=True, text=True)
+        p = subprocess.run([sys.executable, "-m", "drilljax.cli", *argv], cwd=tmp_path, capture_output=True,
+                           text=True)
         assert p.returncode == 0, p.stderr
         if "--json" in argv:
             s = json.loads(p.stdout)

@@ -7,9 +7,9 @@ import pytest
 from helpers import STEEL, cowper, tube
 
 import drilljax
-from drilljax.assembly import lumped_weights
-from drilljax.elements import AXIAL, PLANE_V, PLANE_W, TORSION, bending_matrices
-from drilljax.sections import area, second_moment, shear_coefficient, shear_modulus
+from drilljax.model.assembly import lumped_weights
+from drilljax.model.elements import AXIAL, PLANE_V, PLANE_W, TORSION, bending_matrices
+from drilljax.model.sections import area, second_moment, shear_coefficient, shear_modulus
 
 E, NU, RHO = STEEL["youngs_modulus"], STEEL["poisson_ratio"], STEEL["density"]
 G = E / (2 * (1 + NU))

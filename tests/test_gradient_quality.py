@@ -21,10 +21,10 @@ import numpy as np
 import pytest
 
 import drilljax as dj
-from drilljax.design import DesignSpace
-from drilljax.design_gradient import choose_method, design_gradient
-from drilljax.ensemble import ensemble_keys
-from drilljax.objectives import objective, run
+from drilljax.design.gradient import choose_method, design_gradient
+from drilljax.design.objectives import objective, run
+from drilljax.design.space import DesignSpace
+from drilljax.simulation.starts import ensemble_keys
 
 pytestmark = pytest.mark.slow
 

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import drilljax
-from drilljax import objectives
-from drilljax.design import Design, DesignSpace
-from drilljax.ensemble import ensemble_keys
-from drilljax.gradients import _batch_fn, ad_gradient, central_differences, objective_fn, spsa
+from drilljax.design import objectives
+from drilljax.design.space import Design, DesignSpace
+from drilljax.design.spsa import _batch_fn, ad_gradient, central_differences, objective_fn, spsa
+from drilljax.simulation.starts import ensemble_keys
 
 # --- analytic functions ----------------------------------------------------------------------------
 
@@ -246,8 +246,8 @@ def test_ad_guard_trips_on_the_full_da_transient():
 def test_objectives_made_alike_share_their_compiled_functions():
     """An objective is a cache key (`autodiff._ad_fns`, `design_gradient._ensemble_objective`):
     two made alike must compare and hash equal, or every call would trace and compile anew."""
-    from drilljax import autodiff
-    from drilljax.design_gradient import _ensemble_objective
+    from drilljax.design import autodiff
+    from drilljax.design.gradient import _ensemble_objective
 
     a, b = objectives.objective("whirl_rms", "D"), objectives.objective("whirl_rms", "D")
     assert a == b and hash(a) == hash(b)

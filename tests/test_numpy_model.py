@@ -12,8 +12,9 @@ import pytest
 from jax.flatten_util import ravel_pytree
 
 import drilljax
-from drilljax.dynamics import build_vector_field, initial_state
-from drilljax.simulate import flat_term
+from drilljax.simulation.dynamics import build_vector_field
+from drilljax.simulation.simulate import flat_term
+from drilljax.simulation.starts import initial_state
 
 _PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "numpy_model.py"
 _spec = importlib.util.spec_from_file_location("numpy_model", _PATH)

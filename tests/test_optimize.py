@@ -47,12 +47,11 @@ def load(name):
     return mod
 
 
-def common():
-    """optimize/common.py, imported as the scripts import it."""
+def sibling(name):
+    """One of the scripts' shared modules (``study``, ``verification``), imported as the scripts
+    import it."""
     load("a_masses")
-    import common as mod
-
-    return mod
+    return importlib.import_module(name)
 
 
 def run_script(name, *args):
@@ -116,7 +115,7 @@ def test_bad_input_from_the_command_line(tmp_path):
 
 
 def test_paired_confidence_interval():
-    paired = common().paired
+    paired = sibling("verification").paired
     rng = np.random.default_rng(0)
     other = rng.normal(5.0, 0.5, 16)
     best = other - 1.0 + rng.normal(0, 0.1, 16)
@@ -156,7 +155,7 @@ def test_paired_confidence_interval():
 
 def test_verification_case_is_tighter_and_sharper():
     d = drilljax.load_case_dict("da")
-    v = common().verification_dict(d, (12, 4))
+    v = sibling("verification").verification_dict(d, (12, 4))
     assert v["simulation"]["rtol"] == pytest.approx(d["simulation"]["rtol"] / 10)
     assert v["simulation"]["atol"] == pytest.approx(d["simulation"]["atol"] / 10)
     for k in SMOOTHED:
@@ -170,7 +169,7 @@ def test_references_outside_the_design_space_are_dropped_not_misread():
     """A reference that the free fields cannot express (the paper's masses when only the
     clearance is free, a clearance outside the bounds, another total mass) is left out of the
     comparison with the reason, instead of being mapped into the space wrongly."""
-    c = common()
+    c = sibling("study")
     cfg = c.configure(load("d_robust_rpm").STUDY, ["--free", "clearance"])
     assert cfg.reference_dicts == {} and "not free" in cfg.dropped_references["paper_mode"]
     cfg = c.configure(load("c_clearance").STUDY, ["--bounds", "clearance=0.005:0.015"])
@@ -290,7 +289,7 @@ def test_quick_masses_writes_plot_case_and_summary(quick_a):
 
 def test_quick_best_case_runs_with_drilljax_simulate(quick_a):
     out, s, _ = quick_a
-    p = subprocess.run([sys.executable, "-m", "drilljax.cli", "simulate", str(out / "best.toml"), "--json",
+    p = subprocess.run([sys.executable, "-m", "drilljax.cli.main", "simulate", str(out / "best.toml"), "--json",
                         "--no-progress"], cwd=ROOT, capture_output=True, text=True)
     assert p.returncode == 0, p.stderr[-2000:]
     summ = json.loads(p.stdout)

@@ -11,8 +11,9 @@ import pytest
 from helpers import RPM, pct
 
 import drilljax
-from drilljax.casefile import build, resolve
-from drilljax.modal import blocks, synchronous_modes
+from drilljax.io.casefile import resolve
+from drilljax.model.build import build
+from drilljax.model.modal import blocks, synchronous_modes
 
 HALF_IMPACTORS = "impactors.masses=[" + ",".join(["15.9"] * 9) + "]"
 
@@ -212,7 +213,7 @@ def test_least_stable_root_is_not_chosen_by_round_off():
     lowest of them in frequency, with positive frequency, not whichever round-off favoured."""
     import jax.numpy as jnp
 
-    from drilljax.modal import ROUND_OFF, _least_stable
+    from drilljax.model.modal import ROUND_OFF, _least_stable
 
     lam = np.asarray(drilljax.complex_modes(drilljax.load_case("rob"), method="full").eigenvalues)
     modes = drilljax.complex_modes(drilljax.load_case("rob"))

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import drilljax as dj
-from drilljax.dynamics import build_vector_field
-from drilljax.periodic import bit_speed_range, orbit_gradient, orbit_guess, shoot
-from drilljax.simulate import simulate
+from drilljax.analysis.periodic import bit_speed_range, orbit_gradient, orbit_guess, shoot
+from drilljax.simulation.dynamics import build_vector_field
+from drilljax.simulation.simulate import simulate
 
 # A Stribeck bit without dampers stick-slips; a small modal model keeps shooting cheap.
 STICK_SLIP = ["impactors.enabled=false", "torsional_damper.enabled=false", "bit.model='stribeck'",

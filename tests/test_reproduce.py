@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 
 from drilljax import replace
-from drilljax import reproduce as rp
-from drilljax.claims import CLAIMS
-from drilljax.ensemble import ensemble_keys, random_offsets
-from drilljax.grid import Axis
-from drilljax.paper import (
+from drilljax.design.sweep import _dataset
+from drilljax.io.grid import Axis
+from drilljax.simulation.starts import ensemble_keys, random_offsets
+from drilljax.studies.paper import reproduce as rp
+from drilljax.studies.paper.claims import CLAIMS
+from drilljax.studies.paper.runs import (
     ENSEMBLES,
     EVEN,
     MODAL_RUNS,
@@ -24,7 +25,6 @@ from drilljax.paper import (
     Run,
     SteadyRun,
 )
-from drilljax.sweep import _dataset
 
 
 def test_verdict_is_a_t_interval_on_the_mean():
@@ -198,16 +198,19 @@ def test_long_string_wob_claim_needs_every_member_inside_the_band():
     json.dumps(row, allow_nan=False)
     # growth verdicts: the fitted rate against the one-sided 97.5 % t point of its 6 degrees of
     # freedom (2.447) times its standard error, from the run's own scatter
-    kxy = {"kxy-none": {"whirl_growth_fit_per_s": {"D": [0.55, 0.01]}, "stick_slip": True,
+    def fit(rate, stderr):
+        return {"rate": rate, "stderr": stderr, "dof": 6}
+
+    kxy = {"kxy-none": {"whirl_growth_fit_per_s": {"D": fit(0.55, 0.01)}, "stick_slip": True,
                         "amplitude_mm": {"D": 400.0}},
-           "kxy": {"whirl_growth_fit_per_s": {"D": [0.01, 0.02]}, "stick_slip": False, "amplitude_mm": {"D": 12.0}}}
+           "kxy": {"whirl_growth_fit_per_s": {"D": fit(0.01, 0.02)}, "stick_slip": False, "amplitude_mm": {"D": 12.0}}}
     rows = {r["claim"]: r for r in rp.compare(kxy)}
     unstable = "Kxy = 7 kN/m Coulomb, no dampers: unstable (the whirl at D grows over 6-10 s)"
     stable = "Kxy = 7 kN/m Coulomb with dampers: stable (the whirl at D does not grow over 6-10 s)"
     assert rows[unstable]["agrees"] and rows[stable]["agrees"]
-    kxy["kxy"]["whirl_growth_fit_per_s"]["D"] = [0.05, 0.02]  # 2.5 errors above 0: growing, not stable
+    kxy["kxy"]["whirl_growth_fit_per_s"]["D"] = fit(0.05, 0.02)  # 2.5 errors above 0: growing, not stable
     assert not {r["claim"]: r for r in rp.compare(kxy)}[stable]["agrees"]
-    kxy["kxy"]["whirl_growth_fit_per_s"]["D"] = [0.048, 0.02]  # 2.4 errors: not resolved as growth, stable
+    kxy["kxy"]["whirl_growth_fit_per_s"]["D"] = fit(0.048, 0.02)  # 2.4 errors: not resolved as growth, stable
     assert {r["claim"]: r for r in rp.compare(kxy)}[stable]["agrees"]
     del kxy["kxy"]["whirl_growth_fit_per_s"]["D"]  # no fitted rate (a run too short): no value, not "stable"
     row = {r["claim"]: r for r in rp.compare(kxy)}[stable]
@@ -257,9 +260,9 @@ def _forward_shape_peak(case, rpm):
     import scipy.linalg
 
     from drilljax import assemble
-    from drilljax.assembly import NODE_DOFS, PSI_V, V
-    from drilljax.modal import blocks
-    from drilljax.reports import node_depths
+    from drilljax.model.assembly import NODE_DOFS, PSI_V, V
+    from drilljax.model.modal import blocks
+    from drilljax.model.reports import node_depths
 
     mats = {k: np.asarray(v) for k, v in assemble(case).items()}
     b = blocks(case)
@@ -402,10 +405,11 @@ def test_each_run_and_ensemble_has_a_command_that_reruns_it(quick):
     ensemble the same axis values, starts and seed."""
     import shlex
 
-    from drilljax.casefile import build, load_case_dict
-    from drilljax.cli import build_parser
-    from drilljax.ensemble import start_key
-    from drilljax.sweep import prepare
+    from drilljax.cli.main import build_parser
+    from drilljax.io.casefile import load_case_dict
+    from drilljax.io.grid import prepare
+    from drilljax.model.build import build
+    from drilljax.simulation.starts import start_key
 
     parser = build_parser()
     for item in MODAL_RUNS:  # a linear model: `drilljax modes` at the run's speed
@@ -415,7 +419,8 @@ def test_each_run_and_ensemble_has_a_command_that_reruns_it(quick):
                           build(load_case_dict(item.case, item.overrides))), item.key
     for item in STEADY_RUNS:  # a fixed point: `drilljax sweep --method steady` at the case's clearance
         args = parser.parse_args(shlex.split(rp.command(item, quick))[1:])
-        case, axes, _ = prepare(args.case, args.overrides, args.grid, args.duration)
+        job = prepare(args.case, args.overrides, args.grid, args.duration)
+        case, axes = build(job.resolved), job.axes
         assert args.command == "sweep" and args.method == "steady" and args.ensemble is None
         expected = build(load_case_dict(item.case, item.overrides))
         assert [a.key for a in axes] == ["impactors.clearance"]
@@ -424,9 +429,12 @@ def test_each_run_and_ensemble_has_a_command_that_reruns_it(quick):
     for item in (*RUNS, *ENSEMBLES):
         argv = shlex.split(rp.command(item, quick))
         assert argv[0] == "drilljax"
+        keys = [a.split("=", 2)[1] for a in argv if a.startswith(("--set=", "--grid="))]
+        assert len(keys) == len(set(keys)), f"{item.key}: a key set twice in {argv}"
         args = parser.parse_args(argv[1:])
         if isinstance(item, Ensemble):
-            case, axes, _ = prepare(args.case, args.overrides, args.grid, args.duration)
+            job = prepare(args.case, args.overrides, args.grid, args.duration)
+            case, axes = build(job.resolved), job.axes
             assert args.command == "sweep" and len(axes) == 1 and axes[0].key == item.axis
             assert axes[0].values == tuple(item.values)
             assert args.ensemble == rp.n_members(item, quick) and args.seed == rp.ENSEMBLE_SEED
@@ -481,4 +489,8 @@ def test_reproduce_pipeline_on_small_runs(tmp_path):
     assert summaries["rob-286-riding"]["command"] == rp.command(steady[0], True)
     assert summaries["rob-modes"]["command"] == rp.command(modal[0], True) and f"`{rp.command(modal[0])}`" in md
     assert summaries["rob-286-riding"]["ok"] and summaries["rob-286-riding"]["contact_fraction"] == 1.0
-    assert (tmp_path / "fig11-13_rob_clearance.png").exists() and (tmp_path / "fig12-13_rob_impactor.png").exists()
+    # --quick runs last 3 s: the clearance figures (whose whirl settles in 60 s) are left out, and said to be
+    assert not (tmp_path / "fig11-13_rob_clearance.png").exists()
+    assert "`fig11-13_rob_clearance` (60 s)" in md and "`fig12-13_rob_impactor` (60 s)" in md
+    table = [line for line in md.splitlines() if line.startswith("| ")]
+    assert len(table) == len(rows) + 1 and not [line for line in table if "  " in line]  # no empty unit gaps

@@ -9,10 +9,12 @@ import numpy as np
 import pytest
 
 import drilljax
-from drilljax.casefile import build, load_case_dict
-from drilljax.dynamics import build_vector_field, initial_state
-from drilljax.metrics import RPM, amplitude, point_rows, stick_slip_flag, summary
-from drilljax.simulate import check, simulate, solve
+from drilljax.io.casefile import load_case_dict
+from drilljax.model.build import build
+from drilljax.simulation.dynamics import build_vector_field
+from drilljax.simulation.metrics import RPM, amplitude, point_rows, stick_slip_flag, summary
+from drilljax.simulation.simulate import check, simulate, solve
+from drilljax.simulation.starts import initial_state
 
 CONSERVATIVE = [
     "operation.rpm=0.0", "sections.drill_pipe.lateral_damping=0.0", "sections.drill_collar.lateral_damping=0.0",
@@ -45,7 +47,7 @@ def test_rotating_start_puts_each_impactor_in_the_middle_of_its_cup(name):
     np.testing.assert_allclose(f.rel_pos, 0.0, atol=1e-15)
     np.testing.assert_allclose(y0.imp_vel - f.station_vel, 0.0, atol=1e-15)
     np.testing.assert_allclose(y0.imp_spin, f.station_speed, rtol=1e-12)
-    assert float(jnp.max(f.contact["normal_force"])) == 0.0
+    assert float(jnp.max(f.contact.normal_force)) == 0.0
 
 
 def test_straight_start_is_the_rotating_start_without_its_whirl():
@@ -135,7 +137,7 @@ def test_power_balance_counts_the_cross_coupled_stiffness():
                     (pos + (vf.clearance + 2e-6) * n, vel + 0.05 * jnp.asarray(rng.normal(size=(vf.n_imp, 2))),
                      jnp.asarray(rng.normal(size=vf.n_imp))))
     f = vf.forces(0.0, y)
-    assert float(jnp.min(f.contact["normal_force"])) > 100.0  # every impactor presses on its wall
+    assert float(jnp.min(f.contact.normal_force)) > 100.0  # every impactor presses on its wall
     rates = vf.rates(y, f)
     de_dt = float(jax.jvp(vf.energy, (y,), (rates,))[1])
     kc = vf.model.kc
@@ -173,7 +175,7 @@ def test_torsional_damper_removes_stick_slip(coulomb_runs):
 def test_summary_fields_are_documented(coulomb_runs):
     """Every key of `summary` has a unit and a meaning in `metrics.SUMMARY_FIELDS` (the README's
     table of `drilljax simulate --json`), and nothing documented is missing."""
-    from drilljax.metrics import SUMMARY_FIELDS
+    from drilljax.simulation.metrics import SUMMARY_FIELDS
 
     assert set(coulomb_runs["damper"]) == set(SUMMARY_FIELDS)
 
@@ -276,8 +278,8 @@ def test_grad_matches_finite_differences(key, x0, h, rel, T, extra):
 
 
 def test_results_file_reproduces_the_run(tmp_path):
-    from drilljax.cli import main
-    from drilljax.results import load_dataset
+    from drilljax.cli.main import main
+    from drilljax.simulation.results import load_dataset
 
     assert main(["simulate", "da", "--duration", "0.2", "--set", "simulation.start='rotating'",
                  "--out", str(tmp_path / "run"), "--no-progress"]) == 0
@@ -301,9 +303,9 @@ def test_random_start_from_the_cli_is_the_ensembles_start(tmp_path):
     does (`drilljax sweep --ensemble N --seed S`), whatever N, and says so in its summary."""
     import json
 
-    from drilljax.cli import main
-    from drilljax.ensemble import DEFAULT_SPREAD, ensemble_keys, random_offsets, start_key
-    from drilljax.results import load_dataset
+    from drilljax.cli.main import main
+    from drilljax.simulation.results import load_dataset
+    from drilljax.simulation.starts import DEFAULT_SPREAD, ensemble_keys, random_offsets, start_key
 
     for n in (2, 12):
         np.testing.assert_array_equal(np.asarray(start_key(3, 1)), np.asarray(ensemble_keys(3, n)[1]))
@@ -316,7 +318,7 @@ def test_random_start_from_the_cli_is_the_ensembles_start(tmp_path):
     assert float(np.abs(offset).max()) > 1e-4  # a real offset, not the concentric start
     np.testing.assert_allclose(ds["impactor_rel"].values[0], np.asarray(offset), rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(ds["impactor_rel_velocity"].values[0], np.asarray(velocity), rtol=1e-12, atol=1e-15)
-    start = {"impactors": "random", "index": 1, "seed": 3, "spread": DEFAULT_SPREAD}
+    start = {"string": "rest", "impactors": "random", "index": 1, "seed": 3, "spread": DEFAULT_SPREAD}
     assert json.loads(ds.attrs["summary"])["start"] == start
     assert json.loads((out / "summary.json").read_text())["start"] == start
 
@@ -329,7 +331,7 @@ def test_random_start_from_the_cli_is_the_ensembles_start(tmp_path):
     (["--random-start", "0", "--set", "impactors.masses=[]"], "--random-start"),
 ])
 def test_simulate_bad_random_start(tmp_path, capsys, argv, flag):
-    from drilljax.cli import main
+    from drilljax.cli.main import main
 
     out = tmp_path / "run"
     assert main(["simulate", "da", *argv, "--out", str(out)]) == 2
@@ -346,7 +348,7 @@ def test_simulate_bad_random_start(tmp_path, capsys, argv, flag):
     ("torsional_damper.mass=-1.0", "torsional_damper.mass"),
 ])
 def test_simulate_bad_input(tmp_path, capsys, override, key):
-    from drilljax.cli import main
+    from drilljax.cli.main import main
 
     out = tmp_path / "run"
     assert main(["simulate", "da", "--set", override, "--out", str(out)]) == 2
@@ -357,8 +359,9 @@ def test_simulate_bad_input(tmp_path, capsys, override, key):
 
 def test_api_rejects_an_unusable_duration():
     """`simulate(case, duration)` checks the duration as the CLI does (`check_duration`), before any work."""
-    from drilljax.casefile import CaseError, check_duration
-    from drilljax.simulate import simulate, time_grid
+    from drilljax.errors import CaseError
+    from drilljax.io.casefile import check_duration
+    from drilljax.simulation.simulate import simulate, time_grid
 
     case = drilljax.load_case("rob")
     for bad, message in [(float("inf"), "must be finite"), (0.0, "must be positive"), (1e300, "output samples")]:
@@ -371,7 +374,7 @@ def test_api_rejects_an_unusable_duration():
 
 @pytest.mark.parametrize("duration", ["0", "-1", "nan", "inf", "1e300"])  # 1e300 s: 1e303 output samples
 def test_simulate_bad_duration(tmp_path, capsys, duration):
-    from drilljax.cli import main
+    from drilljax.cli.main import main
 
     out = tmp_path / "run"
     assert main(["simulate", "da", "--duration", duration, "--out", str(out)]) == 2
@@ -383,7 +386,7 @@ def test_simulate_bad_duration(tmp_path, capsys, duration):
 def test_simulate_json(capsys):
     import json
 
-    from drilljax.cli import main
+    from drilljax.cli.main import main
 
     assert main(["simulate", "rob", "--duration", "0.3", "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
@@ -391,7 +394,7 @@ def test_simulate_json(capsys):
     assert set(s["impactor_speed_mm_s"]) == {"C", "D"}  # B, the collar's end, holds no impactor
     assert set(s["bit_rpm"]) == {"min", "max", "mean"}
     assert isinstance(s["stick_slip"], bool) and isinstance(s["impacts"], int) and s["steps"] > 0
-    assert s["start"] == {"impactors": "case"}
+    assert s["start"] == {"string": "rest", "impactors": "rest"}  # the case's own start
     assert s["buckled"] is False and s["lowest_lateral_eigenvalue"] > 0
 
 
@@ -402,7 +405,7 @@ def test_a_buckled_string_is_flagged(capsys):
     tests/test_closed_forms.py)."""
     import json
 
-    from drilljax.cli import main
+    from drilljax.cli.main import main
 
     for wob, buckled in ((30000.0, False), (40000.0, True)):
         assert main(["simulate", "da", "--set", f"operation.wob={wob}", "--set", "simulation.lateral_modes=4",
@@ -419,7 +422,7 @@ def test_a_buckled_string_is_flagged(capsys):
 def test_linear_orbit_matches_frequency_domain_response():
     """Without impactors the string is linear: the simulated whirl orbit at B, C, D equals the
     unbalance response of the full (unreduced) FE model solved in the frequency domain."""
-    from drilljax.assembly import V, W, assemble, free_dofs
+    from drilljax.model.assembly import V, W, assemble, free_dofs
 
     case = drilljax.load_case("rob", ["impactors.enabled=false", "simulation.duration=3.0", "simulation.window=1.0"])
     res = simulate(case)
@@ -442,7 +445,7 @@ def test_linear_orbit_matches_frequency_domain_response():
 
 def test_stacked_operators_are_the_per_plane_equations():
     """The vector field's stacked modal operators give the accelerations of the per-plane
-    equations (`drilljax.reduced`, module docstring) term by term, with cross-coupling,
+    equations (`drilljax.model.reduced`, module docstring) term by term, with cross-coupling,
     gyroscopic and torsional blocks all non-zero."""
     case = drilljax.load_case("da", ["cross_coupling.kxy=7000.0"])
     vf = build_vector_field(case)
@@ -471,22 +474,24 @@ def test_stacked_operators_are_the_per_plane_equations():
     np.testing.assert_allclose(s[2 * r:, 1], T @ dt, rtol=1e-12, atol=1e-15)
     # The rows the force laws use: v, w, twist at each collar station; twist at the bit and at
     # the unbalance point, v and w at the unbalance point (by node, not by position in a list).
-    st = [m.nodes.index(n) for n in drilljax.assembly.collar_stations(case).tolist()[:vf.n_imp]]
+    from drilljax.model.assembly import collar_stations
+
+    st = [m.nodes.index(n) for n in collar_stations(case).tolist()[:vf.n_imp]]
     b, u = m.nodes.index(case.node("B")), m.nodes.index(case.node(case.unbalance.point))
     z = np.zeros((len(st), 2 * nl))
     expected_station = np.concatenate([np.hstack([L[st], z[:, :nl], z[:, :T.shape[1]]]),
                                        np.hstack([z[:, :nl], L[st], z[:, :T.shape[1]]]),
                                        np.hstack([z, T[st]])])
-    np.testing.assert_array_equal(np.asarray(vf.station_op), expected_station)
+    np.testing.assert_array_equal(np.asarray(vf.stations.matrix), expected_station)
     zl, zt = np.zeros(nl), np.zeros(T.shape[1])
     expected_point = np.stack([np.concatenate([zl, zl, T[b]]), np.concatenate([zl, zl, T[u]]),
                                np.concatenate([L[u], zl, zt]), np.concatenate([zl, L[u], zt])])
-    np.testing.assert_array_equal(np.asarray(vf.point_op), expected_point)
+    np.testing.assert_array_equal(np.asarray(vf.points.matrix), expected_point)
     assert len(st) == 9 and b != u
 
 
 def test_failed_solve_is_reported_and_writes_nothing(tmp_path, capsys):
-    from drilljax.cli import main
+    from drilljax.cli.main import main
 
     out = tmp_path / "run"
     code = main(["simulate", "da", "--duration", "0.5", "--set", "simulation.max_steps=20", "--out", str(out),
@@ -498,9 +503,9 @@ def test_failed_solve_is_reported_and_writes_nothing(tmp_path, capsys):
 
 
 def _converged(case: str, overrides, which=None) -> list[dict]:
-    """`drilljax.convergence.study` of `case` (every refinement, or those named in `which`, in
+    """`drilljax.analysis.convergence.study` of `case` (every refinement, or those named in `which`, in
     that order), asserting that each moves every metric by less than 1 %; returns its rows."""
-    from drilljax.convergence import study
+    from drilljax.analysis.convergence import study
 
     rows = study(case, overrides, which=which)
     if which is not None:
@@ -596,8 +601,8 @@ def test_impactors_reduce_whirl_at_critical_speed(case_name, points, duration):
 def test_contact_fraction_and_impact_rate_count_the_window_only():
     """The contact fraction is the share of (sample, impactor) pairs in contact over the final
     window, the impact rate its contact onsets per impactor and second; both 0 with no impactors."""
-    from drilljax.metrics import contact_fraction, impact_rate
-    from drilljax.simulate import Result
+    from drilljax.simulation.metrics import contact_fraction, impact_rate
+    from drilljax.simulation.simulate import Result
 
     case = drilljax.load_case("rob", ["simulation.window=0.5"])
     ts = jnp.linspace(0.0, 1.0, 11)  # the window holds the last 6 samples
@@ -619,8 +624,8 @@ def test_impact_speed_is_the_approach_speed_before_each_onset_in_the_window():
     """The impact speed averages, over the final window's contact onsets, the rate at which the
     impactor's distance from its station grows at the sample before the onset; onsets whose
     previous sample lies outside the window, and speeds at other samples, do not count."""
-    from drilljax.metrics import impact_speed
-    from drilljax.simulate import Result
+    from drilljax.simulation.metrics import impact_speed
+    from drilljax.simulation.simulate import Result
 
     case = drilljax.load_case("rob", ["simulation.window=0.5"])
     ts = jnp.linspace(0.0, 1.0, 11)  # the window holds samples 5-10
@@ -666,8 +671,8 @@ def test_whirl_growth_rate_compares_the_last_two_windows():
     """The growth rate is ln(final window's amplitude / the one before's) / window: the rate of an
     exponentially growing orbit, 0 for a steady one, NaN for a pinned point or a run shorter than
     two windows (which `summary` then leaves out)."""
-    from drilljax.metrics import whirl_growth_rate
-    from drilljax.simulate import Result
+    from drilljax.simulation.metrics import whirl_growth_rate
+    from drilljax.simulation.simulate import Result
 
     case = drilljax.load_case("da", ["simulation.window=1.0"])
     ts = jnp.linspace(0.0, 4.0, 401)
@@ -695,8 +700,8 @@ def test_whirl_growth_fit_is_a_least_squares_line_through_the_log_peaks():
     checked against numpy's polyfit (and its covariance) on an orbit whose size grows at 0.3 /s
     while its peaks scatter; an exactly exponential orbit gives the rate with no scatter, a steady
     one 0, and a run shorter than two windows or a pinned point NaN."""
-    from drilljax.metrics import GROWTH_PIECES, whirl_growth_fit
-    from drilljax.simulate import Result
+    from drilljax.simulation.metrics import GROWTH_PIECES, whirl_growth_fit
+    from drilljax.simulation.simulate import Result
 
     case = drilljax.load_case("da", ["simulation.window=1.0"])
     ts = jnp.linspace(0.0, 4.0, 4001)
@@ -739,8 +744,8 @@ def test_impactor_speed_is_the_peak_relative_speed_at_the_points_station():
     the impactor at that point's station relative to it; other impactors and earlier samples do
     not count. ROB's C (4.5 m below A) and D (7.5 m) are the 3rd and 5th of its 9 stations; B,
     the collar's bottom end, holds none."""
-    from drilljax.metrics import impactor_speed, impactor_stations
-    from drilljax.simulate import Result
+    from drilljax.simulation.metrics import impactor_speed, impactor_stations
+    from drilljax.simulation.simulate import Result
 
     case = drilljax.load_case("rob", ["simulation.window=0.5"])
     assert impactor_stations(case) == {"C": 2, "D": 4}
@@ -763,7 +768,7 @@ def test_impact_speed_of_an_impactor_thrown_at_its_wall():
     simulation's impact speed is the throwing speed, and the impact is the run's only onset.
     (With the unbalance the collar picks up about 0.03 m/s in the first 50 ms, and the
     impact speed at 0.2 m/s is 0.192.)"""
-    from drilljax.metrics import impact_rate, impact_speed
+    from drilljax.simulation.metrics import impact_rate, impact_speed
 
     case = build(load_case_dict("rob", ["simulation.start='straight'", "unbalance.eccentricity=0.0",
                                         "simulation.duration=0.06", "simulation.window=0.06",

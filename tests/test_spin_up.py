@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 import drilljax
-from drilljax.casefile import CaseError
-from drilljax.dynamics import build_vector_field, initial_state, spun_up
-from drilljax.metrics import RPM
-from drilljax.simulate import check, simulate
+from drilljax.errors import CaseError
+from drilljax.simulation.dynamics import build_vector_field, spun_up
+from drilljax.simulation.metrics import RPM
+from drilljax.simulation.simulate import check, simulate
+from drilljax.simulation.starts import initial_state
 
 QUIET = ["impactors.enabled=false", "torsional_damper.enabled=false", "bit.model='none'",
          "unbalance.eccentricity=0.0", "simulation.lateral_modes=4"]
@@ -70,7 +71,7 @@ def test_slow_spin_up_winds_the_string_by_its_own_inertia():
                                              "simulation.window=1.0", "simulation.save_rate=100.0"])
     vf = build_vector_field(case)
     res = check(simulate(case))
-    twist = float(vf.point_op[0] @ res.final.q)
+    twist = float(vf.points.row("bit_twist") @ res.final.q)
     expected = _windup_per_acceleration(case) * 1.5 * float(case.spin) / T
     assert expected < 0
     assert twist == pytest.approx(expected, rel=0.01)
@@ -112,7 +113,7 @@ def test_negative_spin_up_is_refused():
 
 def test_fixed_point_ignores_the_spin_up():
     """Steady states are of rotation at full speed: the spin-up does not change them."""
-    from drilljax.steady import steady_metrics
+    from drilljax.analysis.steady import steady_metrics
 
     sets = ["simulation.lateral_modes=8", "impactors.clearance=0.003"]
     a = jax.jit(steady_metrics)(drilljax.load_case("da", sets))

@@ -7,13 +7,14 @@ import numpy as np
 import pytest
 
 import drilljax as dj
-from drilljax import metrics, objectives
-from drilljax.design import Design, apply
-from drilljax.dynamics import build_vector_field
-from drilljax.ensemble import random_initial_state
-from drilljax.paper import EVEN, HALF
-from drilljax.simulate import simulate
-from drilljax.steady import fixed_point, rotate, steady_metrics
+from drilljax.analysis.steady import fixed_point, rotate, steady_metrics
+from drilljax.design import objectives
+from drilljax.design.space import Design, apply
+from drilljax.simulation import metrics
+from drilljax.simulation.dynamics import build_vector_field
+from drilljax.simulation.simulate import simulate
+from drilljax.simulation.starts import random_initial_state
+from drilljax.studies.paper.runs import EVEN, HALF
 
 RIDING = ["impactors.clearance=0.003"]  # da at 91 rpm: the impactors ride the wall, stably
 
@@ -32,7 +33,7 @@ def test_vector_field_is_rotation_equivariant(riding):
     """The premise of the turning frame: f(a / spin, S(a) y) = S(a) f(0, y)."""
     vf = build_vector_field(riding)
     y = random_initial_state(vf, jax.random.PRNGKey(3), "rotating", spread=1.3)  # some impactors in contact
-    assert float(jnp.max(vf.forces(0.0, y).contact["normal_force"])) > 1.0
+    assert float(jnp.max(vf.forces(0.0, y).contact.normal_force)) > 1.0
     a = 0.7
     lhs = vf(a / vf.spin, rotate(vf, y, a))
     rhs = rotate(vf, vf(0.0, y), a)
@@ -124,7 +125,7 @@ def test_fixed_point_without_impactors_is_the_linear_orbit():
     fp = fixed_point(case)
     assert bool(fp.converged) and bool(fp.stable)
     vf = build_vector_field(case)
-    from drilljax.dynamics import initial_state
+    from drilljax.simulation.starts import initial_state
 
     lin = initial_state(vf, "rotating")
     np.testing.assert_allclose(np.asarray(fp.state.q), np.asarray(lin.q), atol=1e-9)
@@ -196,7 +197,7 @@ def test_riding_start_runs_on_the_riding_whirl(metrics_fn, capsys):
     (within 1 %, measured 14.31 against 14.30 mm at B over 2-3 s) with every impactor on its wall."""
     import json
 
-    from drilljax.cli import main
+    from drilljax.cli.main import main
 
     fp = metrics_fn(dj.load_case("rob", [EVEN]))
     assert main(["simulate", "rob", "--set", EVEN, "--set", "simulation.start='riding'", "--duration", "3",
@@ -213,7 +214,7 @@ def bit_slope(vf):
     ``T_stt - T_sld`` decays as ``exp(-|omega| / coulomb_decay)``; the sign's ``tanh`` is flat
     there (``sech^2`` of hundreds)."""
     W, T0, L, w = (float(x) for x in (vf.spin, vf.bit_static, vf.bit_lambda, vf.angular_width))
-    sa = np.sqrt(W**2 + w**2) - w  # the smoothed |omega| and its slope, as in `drilljax.smoothing`
+    sa = np.sqrt(W**2 + w**2) - w  # the smoothed |omega| and its slope, as in `drilljax.physics.smoothing`
     if vf.bit_model == "stribeck":
         return T0 * L * (W / (sa + w)) / (1 + L * sa) ** 2
     assert vf.bit_model == "coulomb"

@@ -1,4 +1,4 @@
-"""`drilljax sweep` and `drilljax.sweep.sweep`: batched runs equal single runs, sharding over
+"""`drilljax sweep` and `drilljax.design.sweep.sweep`: batched runs equal single runs, sharding over
 4 devices changes nothing, a failing design is flagged and the rest kept, an interrupted
 sweep resumes from its finished chunks, and bad input is refused in one line.
 
@@ -20,12 +20,14 @@ import numpy as np
 import pytest
 
 import drilljax
-from drilljax.cli import main
-from drilljax.ensemble import ensemble_keys
-from drilljax.objectives import metric_arrays, run
-from drilljax.results import load_dataset
-from drilljax.simulate import result_message
-from drilljax.sweep import STATUS_OK, SweepError, _dataset, checkpoint_dir, sweep
+from drilljax.cli.main import main
+from drilljax.design.objectives import metric_arrays, run
+from drilljax.design.sweep import STATUS_OK, _dataset, sweep
+from drilljax.errors import SweepError
+from drilljax.io.grid import checkpoint_dir
+from drilljax.simulation.results import load_dataset
+from drilljax.simulation.simulate import result_message
+from drilljax.simulation.starts import ensemble_keys
 
 SETS = ["simulation.lateral_modes=4", "simulation.torsional_modes=2", "simulation.duration=0.3",
         "simulation.window=0.1", "simulation.max_steps=5000"]
@@ -46,7 +48,7 @@ def sharded(tmp_path_factory):
     """The same sweep in a fresh process with 4 CPU devices, started at once so that its
     compilation can overlap the in-process one; ``(path, process)``."""
     path = tmp_path_factory.mktemp("sharded") / "sharded.nc"
-    code = ("import sys, jax; from drilljax.cli import main; assert len(jax.devices()) == 4, jax.devices(); "
+    code = ("import sys, jax; from drilljax.cli.main import main; assert len(jax.devices()) == 4, jax.devices(); "
             "sys.exit(main(sys.argv[1:]))")
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4", JAX_PLATFORMS="cpu")
     p = subprocess.Popen([sys.executable, "-c", code, "sweep", *ARGS, "--out", str(path)], env=env,
@@ -99,7 +101,10 @@ def test_dataset_layout(reference, case):
     # the stored case reproduces the swept one
     raw = tomllib.loads(ds.attrs["case_toml"])
     assert raw["simulation"]["lateral_modes"] == 4 and raw["simulation"]["duration"] == 0.3
-    assert drilljax.sweep.case_hash(drilljax.casefile.build(drilljax.casefile.resolve(raw))) == ds.attrs["case_hash"]
+    from drilljax.design.checkpoint import case_hash
+    from drilljax.io.casefile import resolve
+
+    assert case_hash(drilljax.build_case(resolve(raw))) == ds.attrs["case_hash"]
     # mean and standard error over the members
     ok = ds.sel({"torsional_damper.inertia": 0.4})
     a = ok["amplitude_D"].values
@@ -231,7 +236,7 @@ def test_killed_sweep_resumes(reference, case, tmp_path, capsys):
 
 def test_dataset_without_ensemble():
     """N = 1 (or no ensemble): no ensemble dimension, no mean; failed runs are NaN, not dropped."""
-    from drilljax.sweep import Axis
+    from drilljax.io.grid import Axis
 
     axes = [Axis("operation.rpm", (80.0, 90.0, 100.0), "rev/min")]
     m = dict(amplitude_D=np.array([1e-3, np.inf, 2e-3]), steps=np.array([10, 99, 12]),
@@ -282,7 +287,7 @@ BAD = [
 def test_buckled_designs_are_flagged(case):
     """A weight-on-bit axis that crosses `da`'s buckling load (30-40 kN) marks the buckled
     designs in the variable ``buckled``, and the summary line counts them."""
-    from drilljax.sweep import summary_line
+    from drilljax.design.sweep import summary_line
 
     ds = sweep(case, ["operation.wob=20000,40000"], duration=0.05)
     assert ds["buckled"].dims == ("operation.wob",) and ds["buckled"].values.tolist() == [False, True]
@@ -293,12 +298,41 @@ def test_buckled_designs_are_flagged(case):
 def test_grid_of_listed_values():
     """``KEY=V1,V2,...`` gives exactly those values in that order (``LO:HI:N`` spaces them
     evenly, which need not hit a decimal value exactly)."""
-    from drilljax.grid import parse_grid
+    from drilljax.io.grid import parse_grid
 
     a = parse_grid("impactors.clearance=0.03, 0.01,0.02")
     assert a.key == "impactors.clearance" and a.values == (0.03, 0.01, 0.02)
     assert parse_grid("operation.rpm=91").values == (91.0,)
     assert parse_grid("impactors.clearance=0.01:0.03:3").values[::2] == (0.01, 0.03)
+
+
+def test_the_schema_knows_which_values_the_built_case_fixes():
+    """`Key.static` (what `drilljax.io.grid` refuses to sweep without building the case) is true
+    exactly for the float keys the `Case` pytree holds as static fields, and the grid's methods
+    are the sweep's."""
+    import jax
+
+    from drilljax.design.sweep import METHODS
+    from drilljax.io.grid import RANDOM_START
+    from drilljax.io.schema import ARRAY_TABLES, SCHEMA, Key
+    from drilljax.model.case import get
+
+    case = drilljax.load_case("da")
+    checked = 0
+    for table, spec in SCHEMA.items():
+        if table in ARRAY_TABLES or table == "points" or isinstance(spec, Key):
+            continue
+        names = [s.name for s in case.sections] if table == "sections" else [None]
+        for name in names:
+            for k, key in spec.items():
+                if key.kind != "float":
+                    continue
+                dotted = ".".join(p for p in (table, name, k) if p)
+                traced = isinstance(get(case, dotted), jax.Array)
+                assert traced != key.static, dotted
+                checked += 1
+    assert checked > 40 and SCHEMA["points"]["offset"].static  # points are resolved to nodes when built
+    assert set(METHODS) == set(RANDOM_START)
 
 
 @pytest.mark.parametrize("extra,field", BAD)
@@ -312,7 +346,7 @@ def test_bad_input(capsys, tmp_path, extra, field):
 
 
 def test_steady_method(capsys, tmp_path):
-    """``--method steady`` runs `drilljax.steady.steady_metrics` per design (no ensemble: it does
+    """``--method steady`` runs `drilljax.analysis.steady.steady_metrics` per design (no ensemble: it does
     not depend on the start)."""
     out = tmp_path / "steady.nc"
     argv = ["sweep", "da", *(a for s in SETS for a in ("--set", s)), "--grid", "operation.rpm=80:100:2",
@@ -330,7 +364,7 @@ def test_steady_method(capsys, tmp_path):
     for st, ok, amp in zip(ds["status"].values, ds["ok"].values, ds["amplitude_D"].values, strict=True):
         assert str(int(st)) in codes and bool(ok) == (st == 0)
         assert np.isfinite(amp) == (st in (0, -3))
-    from drilljax.sweep import STATUS_UNSTABLE, summary_line
+    from drilljax.design.sweep import STATUS_UNSTABLE, summary_line
 
     n_unstable = int((ds["status"].values == STATUS_UNSTABLE).sum())
     line = summary_line(ds, out)
@@ -342,7 +376,7 @@ def test_default_chunk_is_one_run_per_cpu_device_and_bounded_by_memory():
     """On the CPU a sweep runs one run per device and batch (there a vmapped batch costs more per
     run than single runs; `benchmarks/README.md`); a cap asked for is bounded by the ~1 GiB of
     saved outputs per CPU device and chunk."""
-    from drilljax.sweep import MEMORY_BUDGET_CPU, _bytes_per_run, default_chunk
+    from drilljax.design.sweep import MEMORY_BUDGET_CPU, _bytes_per_run, default_chunk
 
     devices = jax.devices()
     assert devices[0].platform == "cpu"

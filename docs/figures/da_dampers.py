@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import drilljax  # noqa: E402
-from drilljax.metrics import RPM, point_rows, radius  # noqa: E402
+from drilljax.simulation.metrics import RPM, point_rows, radius  # noqa: E402
 
 OUT = Path(__file__).with_name("da-dampers.png")
 RUNS = (("no dampers", ["impactors.enabled=false", "torsional_damper.enabled=false"]),

@@ -1,0 +1,190 @@
+"""The case-file schema: every key, its type, unit, default, bounds and meaning.
+
+One table drives parsing, validation, the defaults and the generated key
+reference (`docs/case-reference.md`), so they cannot drift apart.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+STARTS = ("rest", "rotating", "straight", "riding")  # `simulation.start`: `drilljax.simulation.starts.initial_state`
+DAMPING_LAWS = ("relative_velocity", "normal")  # `impactors.damping_along`: `drilljax.physics.contact.impact_forces`
+
+
+@dataclass(frozen=True)
+class Key:
+    kind: str  # "float" | "int" | "str" | "bool" | "floats" | "strs" | "choice"
+    unit: str
+    doc: str
+    default: object = None
+    check: str | None = None  # "positive" | "nonnegative" | "fraction" | "tolerance" | "poisson" | None
+    choices: tuple[str, ...] = ()
+    # Fixed when the case is built: a static field of the `Case` pytree (it shapes the compiled
+    # program), so `drilljax sweep --grid` and `drilljax.replace` cannot vary it.
+    static: bool = False
+
+
+SECTION = {
+    "length": Key("float", "m", "Length of the section.", None, "positive"),
+    "outer_diameter": Key("float", "m", "Outer diameter.", None, "positive"),
+    "inner_diameter": Key("float", "m", "Inner (bore) diameter, smaller than the outer.", None, "nonnegative"),
+    "elements": Key("int", "-", "Number of Timoshenko beam elements.", None, "positive"),
+    "density": Key("float", "kg/m^3", "Material density.", 8000.0, "positive"),
+    "youngs_modulus": Key("float", "Pa", "Young's modulus.", 2.1e11, "positive"),
+    "poisson_ratio": Key("float", "-", "Poisson's ratio (0 <= nu < 0.5).", 0.3, "poisson"),
+    "lateral_damping": Key("float", "N s/m^2", "Lateral viscous mud damping per unit length.", 0.0, "nonnegative"),
+    "torsional_damping": Key("float", "N m s/rad/m", "Torsional viscous mud damping per unit length.", 0.0, "nonnegative"),
+}
+
+SCHEMA: dict = {
+    "name": Key("str", "-", "Short name of the case.", "case"),
+    "description": Key("str", "-", "What the case represents.", ""),
+    "gravity": Key("float", "m/s^2", "Gravitational acceleration along the string (down-hole).", 9.81, "nonnegative"),
+    "operation": {
+        "condition": Key("choice", "-", "`rob`: rotating off bottom, string hanging from the top, collar free. "
+                         "`da`: drilling ahead, collar pinned laterally at A and B, bit on bottom.",
+                         "rob", choices=("rob", "da")),
+        "rpm": Key("float", "rev/min", "Top-drive speed (prescribed at the top node O).", 60.0, "nonnegative"),
+        "wob": Key("float", "N", "Weight on bit: compressive reaction at the bit (only in `da`).", 0.0, "nonnegative"),
+        "spin_up": Key("float", "s", "Time over which the top drive accelerates from rest to `rpm`, its speed "
+                       "following the smoothstep 3x^2 - 2x^3 of x = t / spin_up (needs `simulation.start = "
+                       "'rest'`). 0: it turns at `rpm` from t = 0. Metrics compare the bit with `rpm`: let the "
+                       "final window start after the spin-up.", 0.0, "nonnegative",
+                       static=True),
+    },
+    "sections": SECTION,  # a table of named sections, top to bottom
+    "points": {  # a table of named points, each {section, offset}
+        "section": Key("str", "-", "Section in which the point lies."),
+        "offset": Key("float", "m", "Distance below the top of that section.", None, "nonnegative", static=True),
+    },
+    "supports": {
+        "lateral_pins": Key("strs", "-", "Named points pinned laterally (y = z = 0). "
+                            "Default: none for `rob`, [\"A\", \"B\"] for `da`.", None),
+        "bit_axial_fixed": Key("bool", "-", "Bit held axially by the hole bottom. Default: true for `da`.", None),
+    },
+    "impactors": {
+        "enabled": Key("bool", "-", "Whether the impactors are simulated (their weight is always carried).", True),
+        "masses": Key("floats", "kg", "One mass per interior collar node, top to bottom; [] for none.", []),
+        "clearance": Key("float", "m", "Radial clearance between impactor and housing.", 0.010, "positive"),
+        "friction": Key("float", "-", "Sliding friction coefficient impactor/housing (paper: 0.4).", 0.4, "nonnegative"),
+        "alpha": Key("float", "s/m", "Hunt-Crossley damping constant (steel 0.1-0.6).", 0.3, "nonnegative"),
+        "damping_along": Key("choice", "-", "Direction of the Hunt-Crossley damping force: along the whole "
+                             "relative velocity of the centres (the paper's Eqs 10, 13-14) or along the line of "
+                             "centres only, on the rate of penetration (`drilljax.physics.contact.impact_forces`).",
+                             "relative_velocity", choices=DAMPING_LAWS),
+        "radius": Key("float", "m", "Radius R1 of the impactor's spherical contact face; the housing cup "
+                      "radius is R2 = R1 + clearance; J_I = m R1^2 / 2.", 0.05, "positive"),
+        "youngs_modulus": Key("float", "Pa", "Impactor Young's modulus (housing: the collar's).", 2.1e11, "positive"),
+        "poisson_ratio": Key("float", "-", "Impactor Poisson's ratio.", 0.3, "poisson"),
+    },
+    "torsional_damper": {
+        "enabled": Key("bool", "-", "Whether the torsional damper is fitted (its weight is always carried).", True),
+        "mass": Key("float", "kg", "Damper mass, carried by the collar base.", 226.0, "nonnegative"),
+        "inertia": Key("float", "kg m^2", "Damper polar moment of inertia J_A.", 0.4, "positive"),
+        "friction": Key("float", "-", "Friction coefficient mu_A between damper and collar base.", 0.002, "nonnegative"),
+        "damping": Key("float", "N m s/rad", "Mud damping c_M between damper and collar.", 8.0, "nonnegative"),
+        "friction_radius": Key("float", "m", "Mean radius at which mu_A acts: T_A = mu_A m_A g r_A.", 0.04, "positive"),
+    },
+    "bit": {
+        "model": Key("choice", "-", "Torque-on-bit law.", "coulomb", choices=("coulomb", "stribeck", "none")),
+        "static_torque": Key("float", "N m", "T_stt (Coulomb) or T_S0 (Stribeck).", 1000.0, "nonnegative"),
+        "torque_per_wob": Key("float", "m", "Added static torque per newton of WOB: T_stt = static_torque + "
+                              "torque_per_wob * wob (e.g. 2/3 mu R_bit for a flat cutting face).", 0.0, "nonnegative"),
+        "sliding_ratio": Key("float", "-", "T_sld / T_stt for the Coulomb law (paper: 0.8).", 0.8, "fraction"),
+        "stribeck_lambda": Key("float", "s/rad", "Stribeck decay constant lambda in Eq. 22.", 0.02, "nonnegative"),
+    },
+    "cross_coupling": {
+        "kxy": Key("float", "N/m", "Cross-coupled stiffness [[0, kxy], [-kxy, 0]] at each node of `points`.", 0.0),
+        "points": Key("strs", "-", "Named points, or section names (every node of the section), where the "
+                      "cross-coupled stiffness acts. Default: every collar node, the bit included.",
+                      ["drill_collar"]),
+    },
+    "unbalance": {
+        "eccentricity": Key("float", "m", "Mass eccentricity e of the collar (paper: 1-8 mm).", 0.002, "nonnegative"),
+        "mass": Key("float", "kg", "Eccentric rotating mass m_D; default: the collar's own mass.", None, "nonnegative"),
+        "point": Key("str", "-", "Named point where the unbalance force acts.", "D"),
+    },
+    "simulation": {
+        "duration": Key("float", "s", "Simulated time; its output grid (duration x save_rate) holds at most 1e7 "
+                        "samples.", 10.0, "positive"),
+        "window": Key("float", "s", "Final window over which summary metrics are taken.", 2.0, "positive"),
+        "save_rate": Key("float", "Hz", "Output samples per second.", 1000.0, "positive"),
+        "rtol": Key("float", "-", "Relative tolerance of the adaptive step controller, in (0, 1).", 1e-6, "tolerance"),
+        "atol": Key("float", "-", "Absolute tolerance (on modal coordinates, m and m/s).", 1e-9, "positive"),
+        "max_steps": Key("int", "-", "Step budget; a solve that exhausts it fails with a result code.", 2_000_000, "positive"),
+        "solver": Key("choice", "-", "Runge-Kutta scheme (diffrax).", "tsit5", choices=("tsit5", "dopri5", "dopri8", "bosh3")),
+        "start": Key("choice", "-", "`rest`: the string and bit start at rest while the top drive turns at "
+                      "`operation.rpm` (spud-in; the bit starts stuck), or with `operation.spin_up` at rest too. `rotating`: steady rotation at that "
+                      "speed, wound up by the mean mud drag and sliding bit torque, whirling on the linear "
+                      "unbalance orbit, each impactor in the middle of its cup and moving with it. `straight`: "
+                      "that rotation with the string straight and still laterally, so that the whirl builds "
+                      "up from zero. `riding`: that rotation whirling synchronously with every impactor riding "
+                      "its wall on the outer side (the linear estimate `drilljax.analysis.steady` starts Newton from).",
+                      "rest", choices=STARTS),
+        "lateral_modes": Key("int", "-", "Bending modes kept per plane in the reduced model.", 32, "positive"),
+        "torsional_modes": Key("int", "-", "Torsional modes kept in the reduced model.", 8, "positive"),
+        "stick_threshold": Key("float", "-", "Stick-slip if the bit speed falls below this fraction of the "
+                               "top-drive speed in the final window...", 0.1, "nonnegative"),
+        "overspeed_threshold": Key("float", "-", "...or rises above this multiple of it.", 1.5, "positive"),
+    },
+    "smoothing": {
+        "gap": Key("float", "m", "Width of the smoothed contact onset max(delta, 0).", 1e-6, "positive"),
+        "sliding_speed": Key("float", "m/s", "Width of the smoothed sign of impactor/housing sliding (fine enough that a "
+                              "wall-riding whirl's stability has converged: docs/validation.md).", 1e-3, "positive"),
+        "angular_speed": Key("float", "rad/s", "Width of the smoothed sign at the bit and the damper support.", 1e-2, "positive"),
+        "coulomb_decay": Key("float", "rad/s", "Bit speed over which the Coulomb torque falls from T_stt to T_sld.", 0.1,
+                             "positive"),
+    },
+    "lumped_masses": {  # an array of tables
+        "point": Key("str", "-", "Named point of attachment."),
+        "mass": Key("float", "kg", "Mass.", None, "nonnegative"),
+        "polar_inertia": Key("float", "kg m^2", "Polar moment of inertia.", 0.0, "nonnegative"),
+        "diametral_inertia": Key("float", "kg m^2", "Diametral moment of inertia.", 0.0, "nonnegative"),
+    },
+    "springs": {  # an array of tables
+        "point": Key("str", "-", "Named point of attachment."),
+        "k": Key("float", "N/m", "Direct lateral stiffness to ground.", 0.0, "nonnegative"),
+        "kxy": Key("float", "N/m", "Cross-coupled stiffness [[0, kxy], [-kxy, 0]].", 0.0),
+        "c": Key("float", "N s/m", "Direct lateral damping to ground.", 0.0, "nonnegative"),
+    },
+}
+
+# Every simulation setting is static: it fixes the output grid, the tolerances or a threshold.
+SCHEMA["simulation"] = {k: replace(v, static=True) for k, v in SCHEMA["simulation"].items()}
+
+# Tables whose entries are user-named (sections, points) or listed (arrays of tables).
+NAMED_TABLES = ("sections", "points")
+ARRAY_TABLES = ("lumped_masses", "springs")
+
+
+def reference_markdown() -> str:
+    """The key reference (`docs/case-reference.md`), generated from `SCHEMA`."""
+    lines = [
+        "# Case-file reference",
+        "",
+        "Generated from `drilljax/io/schema.py` (`python -m drilljax.io.schema > docs/case-reference.md`).",
+        "Every command takes a built-in case name or a TOML path, and `--set KEY=VALUE` overrides",
+        "(VALUE a TOML literal, e.g. `--set 'impactors.masses=[31.8, 31.8]'`). All values are SI.",
+        "",
+    ]
+    for table, spec in SCHEMA.items():
+        if isinstance(spec, Key):
+            lines.append(f"- `{table}` ({spec.unit}, default `{spec.default!r}`): {spec.doc}")
+            continue
+        where = {"sections": "`[sections.NAME]`, one table per section, top to bottom; the last is the collar",
+                 "points": "`[points.NAME]`, named points besides the automatic O (top), A (top of the collar), "
+                           "B (bottom, the bit) and D (middle of the collar)",
+                 "lumped_masses": "`[[lumped_masses]]`, an array of tables",
+                 "springs": "`[[springs]]`, an array of tables"}.get(table, f"`[{table}]`")
+        lines += ["", f"## {table}", "", where, "", "| key | unit | default | meaning |", "|---|---|---|---|"]
+        for k, s in spec.items():
+            default = "required" if s.default is None and table in ("sections", "points", "lumped_masses", "springs") \
+                else ("derived" if s.default is None else f"`{s.default!r}`")
+            choices = f" One of: {', '.join(s.choices)}." if s.choices else ""
+            lines.append(f"| `{k}` | {s.unit} | {default} | {s.doc}{choices} |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    print(reference_markdown(), end="")

@@ -1,0 +1,268 @@
+r"""The coupled lateral–torsional vector field with impactors and a torsional damper.
+
+State (`State`): modal coordinates of the string and their rates, the planar
+motion of every impactor (absolute lateral position and velocity, absolute spin),
+the absolute speed of the torsional damper, and the energy dissipated so far.
+Lateral motion is in the fixed (inertial) frame; the twist is measured from the
+rigid rotation of the top drive ($\Omega t$, or its spin-up `top_drive`), so angles
+stay small and precise.
+
+Forces (paper Eqs 2–24): Hunt–Crossley impacts with sliding friction between each
+impactor and its collar station (`drilljax.physics.contact`), the collar's mass
+unbalance at its own rotation angle (Eqs 11–12), torque on bit (Coulomb or
+Stribeck, `drilljax.physics.bit`), the torsional damper on the collar base (Eq. 23),
+cross-coupled stiffness, mud damping and the gyroscopic coupling at the spin
+speed (`drilljax.model.reduced`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from drilljax.model.assembly import collar_stations
+from drilljax.model.case import Case
+from drilljax.model.reduced import ReducedModel, reduce
+from drilljax.physics.bit import bit_torque, damper_coupling_torque
+from drilljax.physics.contact import contact_stiffness, impact_forces
+from drilljax.physics.smoothing import safe_norm
+from drilljax.simulation.state import Forces, PointOps, State, StationOps
+
+CONTACT_REACH = 3.0  # smoothing widths: `VectorField.contact_state`
+
+
+class VectorField(eqx.Module):
+    """``d(State)/dt`` for one case; a pure function of its fields."""
+
+    model: ReducedModel
+    spin: Float[Array, ""]  # rad/s, the top-drive speed (once spun up)
+    imp_mass: Float[Array, " ni"]
+    imp_inertia: Float[Array, " ni"]
+    clearance: Float[Array, ""]
+    k_contact: Float[Array, ""]
+    alpha: Float[Array, ""]
+    friction: Float[Array, ""]
+    r_impactor: Float[Array, ""]
+    r_housing: Float[Array, ""]
+    damper_inertia: Float[Array, ""]
+    damper_damping: Float[Array, ""]
+    damper_friction_torque: Float[Array, ""]
+    bit_static: Float[Array, ""]
+    bit_ratio: Float[Array, ""]
+    bit_lambda: Float[Array, ""]
+    unbalance_me: Float[Array, ""]  # kg m
+    gap_width: Float[Array, ""]
+    sliding_width: Float[Array, ""]
+    angular_width: Float[Array, ""]
+    coulomb_decay: Float[Array, ""]
+    # The rows of `model.node_op` that the force laws need, gathered once.
+    stations: StationOps
+    points: PointOps
+    n_lat: int = eqx.field(static=True)
+    n_tor: int = eqx.field(static=True)
+    station_rows: tuple[int, ...] = eqx.field(static=True)  # row of each station in the model's node list
+    bit_row: int = eqx.field(static=True)
+    unbalance_row: int = eqx.field(static=True)
+    bit_model: str = eqx.field(static=True)
+    damper_enabled: bool = eqx.field(static=True)
+    damping_along: str = eqx.field(static=True, default="relative_velocity")  # contact damping direction
+    spin_up: float = eqx.field(static=True, default=0.0)  # s, `top_drive`
+
+    @property
+    def rows(self) -> np.ndarray:
+        """Row of each impactor's collar station in the reduced model's node list."""
+        return np.asarray(self.station_rows, dtype=int)
+
+    @property
+    def n_imp(self) -> int:
+        return int(self.imp_mass.shape[0])
+
+    def top_drive(self, t):
+        """``(angle, speed, acceleration)`` of the top drive at time `t` (rad, rad/s, rad/s^2).
+
+        With ``spin_up = T > 0`` the speed follows ``spin (3x^2 - 2x^3)``, ``x = t / T``, from rest
+        to `spin` with no jump in acceleration at either end, and then stays at `spin`; the angle
+        is its integral, ``spin T (x^3 - x^4 / 2)``, then ``spin (t - T / 2)``. With ``T = 0`` it
+        turns at `spin` from t = 0."""
+        if self.spin_up <= 0:  # static
+            return self.spin * t, self.spin, jnp.zeros(())
+        T = self.spin_up
+        x = jnp.clip(t / T, 0.0, 1.0)
+        ramp = t < T
+        speed = jnp.where(ramp, self.spin * x**2 * (3.0 - 2.0 * x), self.spin)
+        accel = jnp.where(ramp, 6.0 * self.spin / T * x * (1.0 - x), 0.0)
+        angle = jnp.where(ramp, self.spin * T * x**3 * (1.0 - 0.5 * x), self.spin * (t - 0.5 * T))
+        return angle, speed, accel
+
+    def string_motion(self, y: State):
+        """Lateral displacement/velocity (rows, 2) and twist/twist rate (rows,) at the model's nodes."""
+        r = self.model.lat_rows.shape[0]
+        s, sd = self.model.node_op @ y.q, self.model.node_op @ y.qd  # (3 rows,) each: [v; w; twist]
+        pos = jnp.stack([s[:r], s[r:2 * r]], axis=-1)
+        vel = jnp.stack([sd[:r], sd[r:2 * r]], axis=-1)
+        return pos, vel, s[2 * r:], sd[2 * r:]
+
+    def station_motion(self, q, qd, top_speed=None):
+        """Lateral position and velocity (ni, 2) and absolute rotation speed (ni,) of the collar
+        at each impactor station, the top drive turning at `top_speed` (default `spin`)."""
+        pos, _ = self.stations.motion(q)
+        vel, twist_rate = self.stations.motion(qd)
+        return pos, vel, (self.spin if top_speed is None else top_speed) + twist_rate
+
+    def forces(self, t, y: State) -> Forces:
+        pos, vel, _, twist_rate = self.string_motion(y)  # every node (outputs); unused by `__call__`
+        top_angle, top_speed, top_accel = self.top_drive(t)
+        st_pos, st_vel, st_speed = self.station_motion(y.q, y.qd, top_speed)
+        _, unbalance_twist = self.points.twists(y.q)
+        bit_twist_rate, unbalance_twist_rate = self.points.twists(y.qd)
+        rel_pos = y.imp_pos - st_pos
+        c = impact_forces(
+            rel_pos, y.imp_vel - st_vel, st_speed, y.imp_spin, self.clearance, self.k_contact,
+            self.alpha, self.friction, self.r_impactor, self.r_housing,
+            gap_width=self.gap_width, speed_width=self.sliding_width, damping_along=self.damping_along,
+        )
+        bit_speed = top_speed + bit_twist_rate
+        tob = bit_torque(self.bit_model, bit_speed, self.bit_static, self.bit_ratio, self.bit_lambda,
+                         speed_width=self.angular_width, decay_speed=self.coulomb_decay)
+        if self.damper_enabled:
+            damper = damper_coupling_torque(y.damper_speed - bit_speed, self.damper_damping,
+                                            self.damper_friction_torque, speed_width=self.angular_width)
+        else:
+            damper = jnp.zeros(())
+        angle = top_angle + unbalance_twist
+        w = top_speed + unbalance_twist_rate
+        unb = self.unbalance_me * w**2 * jnp.stack([jnp.cos(angle), jnp.sin(angle)])
+        return Forces(lateral=pos, lateral_velocity=vel, twist_rate=twist_rate, station_pos=st_pos,
+                      station_vel=st_vel, station_speed=st_speed, rel_pos=rel_pos, contact=c, bit_speed=bit_speed,
+                      bit_torque=tob, damper_torque=damper, unbalance=unb, top_speed=top_speed,
+                      top_accel=top_accel)
+
+    def __call__(self, t, y: State, args=None) -> State:
+        return self.rates(y, self.forces(t, y))
+
+    def rates(self, y: State, f: Forces) -> State:
+        """The state derivative at `y`, given its forces `f` (`forces` at the same time)."""
+        m, n = self.model, self.model.stiffness_op.shape[0]
+        rate = m.rate_ops @ y.qd  # [C qd; g-blocks qd]
+        damping = rate[:n]
+        acc = (m.stiffness_op @ y.q - damping + f.top_speed * rate[n:]
+               + self.stations.load(f.contact.force_on_collar, f.contact.torque_on_collar)
+               + self.points.load(f.bit_torque + f.damper_torque, f.unbalance))
+        # mud drag of the rigid rotation, and the inertia of the string that the top drive accelerates
+        tor = f.top_speed * m.f0_per_spin
+        acc = acc.at[2 * self.n_lat:].add(tor - f.top_accel * m.inertia_per_accel if self.spin_up > 0 else tor)
+        p_mud, p_contact, p_damper = self.dissipated_powers(y, f, damping)
+        dissipation = p_mud + p_contact + p_damper
+        acc_imp = f.contact.force_on_impactor / self.imp_mass[:, None]
+        spin_imp = f.contact.torque_on_impactor / self.imp_inertia
+        dmp = -f.damper_torque / self.damper_inertia if self.damper_enabled else jnp.zeros(())
+        return State(
+            q=y.qd, qd=acc, imp_pos=y.imp_vel, imp_vel=acc_imp,
+            imp_spin=spin_imp, damper_speed=dmp, dissipated=dissipation,
+        )
+
+    def dissipated_powers(self, y: State, f: Forces, damping=None):
+        """``(mud, contact, damper)``, W: the power dissipated by mud damping of the motion
+        relative to the rigid rotation, by contact damping and friction (the contact forces'
+        work on collar and impactor, elastic part excluded) and in the damper coupling.
+        `damping` (``C qd``, the first block of ``rate_ops @ qd``) may be passed to reuse it."""
+        if damping is None:
+            damping = (self.model.rate_ops @ y.qd)[: self.model.stiffness_op.shape[0]]
+        return (y.qd @ damping, jnp.sum(f.contact.dissipated_power),
+                f.damper_torque * (y.damper_speed - f.bit_speed))
+
+    def contact_state(self, f: Forces):
+        """1.0 for each impactor in contact, else 0.0: within `CONTACT_REACH` smoothing widths
+        of its wall (``delta > -3 gap_width``), where the smoothed law still carries
+        ``k (0.049 gap_width)^1.5`` (0.6 N for the default steel contact). ``delta > 0`` would
+        miss impactors that ride the wall under a light load: the smoothed law carries
+        ``k (ln 2 gap_width)^1.5`` at ``delta = 0`` (33 N for the default steel contact), so an
+        impactor pressed on its wall by less settles below zero, within the smoothing width."""
+        delta = safe_norm(f.rel_pos) - self.clearance
+        return (delta > -CONTACT_REACH * self.gap_width).astype(float)
+
+    def energy(self, y: State, f: Forces | None = None):
+        """Mechanical energy (J) relative to the rigid rotation at the spin speed: modal kinetic
+        and strain energy of the string, impactor kinetic energy (translation, and spin
+        relative to the spin speed), the damper's kinetic energy relative to the spin speed,
+        Hertz contact potential. Pass `f` (`forces` at `y`, any time) to reuse it.
+
+        Everything at rest reads the same as the rigid rotation's ``0.5 J spin^2`` per body.
+        It changes by minus the dissipated power plus the power of the loads not counted as
+        dissipation (bit torque, unbalance, mud drag of the rigid rotation, and the cross-coupled
+        stiffness, not conservative: ``qd_w . (kc q_v) - qd_v . (kc q_w)`` with `ReducedModel.kc`), and, with friction
+        between impactor and collar while the string turns, by the spin times the friction
+        couple ``tangential (R2 - R1)``: the twist is measured from the rigid rotation but the
+        lateral motion is not, so the part of the contact's moment that turns the impactors'
+        orbit does not appear in this energy. During a spin-up (`top_drive`) the string's
+        motion is counted relative to the accelerating top drive and the rest relative to the
+        full spin, and the top drive's work is not counted: the balance closes only after it."""
+        lam = jnp.concatenate([self.model.lam_lat, self.model.lam_lat, self.model.lam_tor])
+        f = self.forces(0.0, y) if f is None else f
+        delta = f.contact.penetration
+        return (0.5 * jnp.sum(y.qd**2) + 0.5 * jnp.sum(lam * y.q**2)
+                + 0.5 * jnp.sum(self.imp_mass * jnp.sum(y.imp_vel**2, -1))
+                + 0.5 * jnp.sum(self.imp_inertia * (y.imp_spin - self.spin)**2)
+                + 0.5 * self.damper_inertia * (y.damper_speed - self.spin)**2 * self.damper_enabled
+                + 0.4 * self.k_contact * jnp.sum(delta**2.5))
+
+
+def spun_up(vf: VectorField) -> VectorField:
+    """`vf` with the top drive at `spin` from t = 0 (no `top_drive` spin-up): the vector field
+    that steady states and periodic orbits, which are about rotation at full speed, are taken of."""
+    return dataclasses.replace(vf, spin_up=0.0)
+
+
+def build_vector_field(case: Case) -> VectorField:
+    """The `VectorField` of a case: reduced model plus force-law parameters."""
+    sim, sm = case.simulation, case.smoothing
+    model = reduce(case, sim.lateral_modes, sim.torsional_modes)
+    imp, td, collar = case.impactors, case.torsional_damper, case.collar
+    stations = collar_stations(case)
+    masses = imp.masses if imp.enabled else imp.masses[:0]
+    n_imp = masses.shape[0]
+    r2 = imp.radius + imp.clearance
+    k = contact_stiffness(imp.radius, r2, imp.youngs_modulus, imp.poisson_ratio,
+                          collar.youngs_modulus, collar.poisson_ratio)
+    rows = model.rows(stations.tolist()[:n_imp]) if n_imp else np.zeros(0, int)
+    bit_row = int(model.rows([case.node("B")])[0])
+    unb_row = int(model.rows([case.node(case.unbalance.point)])[0])
+    r = model.lat_rows.shape[0]
+    return VectorField(
+        model=model,
+        spin=case.spin,
+        spin_up=case.operation.spin_up,
+        imp_mass=masses,
+        imp_inertia=0.5 * masses * imp.radius**2,
+        clearance=imp.clearance,
+        k_contact=k,
+        alpha=imp.alpha,
+        friction=imp.friction,
+        r_impactor=imp.radius,
+        r_housing=r2,
+        damper_inertia=td.inertia,
+        damper_damping=td.damping,
+        damper_friction_torque=td.friction * td.mass * case.gravity * td.friction_radius,
+        bit_static=case.bit_static_torque,
+        bit_ratio=case.bit.sliding_ratio,
+        bit_lambda=case.bit.stribeck_lambda,
+        unbalance_me=case.unbalance.mass * case.unbalance.eccentricity,
+        gap_width=sm.gap,
+        sliding_width=sm.sliding_speed,
+        angular_width=sm.angular_speed,
+        coulomb_decay=sm.coulomb_decay,
+        stations=StationOps(model.node_op[np.concatenate([rows, r + rows, 2 * r + rows])]),
+        points=PointOps(model.node_op[np.array([2 * r + bit_row, 2 * r + unb_row, unb_row, r + unb_row])]),
+        n_lat=int(model.lam_lat.shape[0]),
+        n_tor=int(model.lam_tor.shape[0]),
+        station_rows=tuple(int(i) for i in rows),
+        bit_row=bit_row,
+        unbalance_row=unb_row,
+        bit_model=case.bit.model,
+        damper_enabled=case.torsional_damper.enabled,
+        damping_along=imp.damping_along,
+    )
