@@ -97,12 +97,13 @@ def test_paper_comparison_table_is_the_record():
     assert table in text
 
 
-def test_every_recorded_claim_is_quoted_or_tabled():
-    """No number is recorded that no document states (the paper's table states its own)."""
+def test_every_claim_is_stated_by_a_document():
+    """No number is recorded that no document states: each claim is quoted, in the paper's table,
+    or the CI counterpart of one that is; and every quote names a defined claim."""
     quoted = {cid for _, _, cid, _ in quotes()}
     tabled = {c.id + p for c in paper_record.paper_claims.CLAIMS for p in paper_record.PARTS[c.kind]}
-    counterparts = {e["ci"] for e in RECORD.values() if "ci" in e}
-    assert not set(RECORD) - quoted - tabled - counterparts, sorted(set(RECORD) - quoted - tabled - counterparts)
+    counterparts = {tier.CLAIMS[c].ci for c in quoted | tabled if c in tier.CLAIMS and tier.CLAIMS[c].ci}
+    assert set(tier.CLAIMS) == quoted | tabled | counterparts
 
 
 # --- the machinery -----------------------------------------------------------------------------

@@ -313,3 +313,15 @@ def test_quick_other_studies(name, extra, tmp_path):
     if name == "d_robust_rpm":
         assert s["objective"]["robust"] == dict(key="operation.rpm", values=[85.0, 95.0], reduce="mean")
         assert len(s["verification"]["designs"]["best"]["per_value_objective"]) == 2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SCRIPTS)
+def test_each_study_run_again_with_its_defaults_meets_its_requirement(name, tmp_path):
+    """The whole study, as optimize/README.md runs it: its best design must beat the designs its
+    requirement names on the independent verification's paired confidence interval."""
+    p = subprocess.run([sys.executable, str(OPT / f"{name}.py"), "--out", str(tmp_path), "--no-progress"],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr[-2000:]
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["requirement_met"], (s["requirement"], s["requirement_checks"], s["verification"]["paired"])

@@ -22,6 +22,8 @@ import sys
 import time
 from pathlib import Path
 
+import jax
+
 from drilljax.studies.tier import paper as paper_record
 from drilljax.studies.tier.findings import da, kxy, linear, long, optimize, paper_runs, rob, validation
 from drilljax.studies.tier.record import (
@@ -35,6 +37,7 @@ from drilljax.studies.tier.record import (
     documents,
     git_commit,
     load_record,
+    quotes,
     run_measurement,
     save_record,
     shown_as,
@@ -47,6 +50,13 @@ CLAIMS: dict[str, Claim] = {c.id: c for src in SOURCES for c in src.CLAIMS}
 for _paper, _ci in rob.CI_OF_PAPER.items():  # the slow paper claims' counterparts in CI
     for _part in ("", ".stderr", ".starts"):  # the difference, its standard error and starts: one counterpart
         CLAIMS[_paper + _part] = dataclasses.replace(CLAIMS[_paper + _part], ci=_ci)
+# A finding module reads every number of its measurements that the documents discuss; the claims
+# are those a document quotes (`quotes`) or the paper's table states, with the CI counterparts
+# of the slow ones among them: a number no document states is not recorded.
+_STATED = {cid for _, _, cid, _ in quotes()} | {c.id + p for c in paper_record.paper_claims.CLAIMS
+                                                  for p in paper_record.PARTS[c.kind]}
+_STATED |= {CLAIMS[cid].ci for cid in _STATED if cid in CLAIMS and CLAIMS[cid].ci}
+CLAIMS = {cid: c for cid, c in CLAIMS.items() if cid in _STATED}
 # Only the measurements some claim reads (the paper's other runs serve its figures).
 MEASUREMENTS: dict[str, Measurement] = {m.name: m for src in SOURCES for m in src.MEASUREMENTS
                                         if any(m.name in c.needs for c in CLAIMS.values())}
@@ -81,6 +91,9 @@ def measure(names, variants: bool = True, log=print) -> dict[str, dict]:
         out["__commit__"] = commit
         _cache_path(name).write_text(json.dumps(out))
         log(f"  {time.perf_counter() - t:.1f} s in all, the base run {out['__seconds__']:.1f} s")
+        # Each measurement compiles its own programs; one process that kept all of them ran out of
+        # the memory the compiler maps code into ("LLVM ERROR: Unable to allocate section memory").
+        jax.clear_caches()
     return assess_cached(names)
 
 

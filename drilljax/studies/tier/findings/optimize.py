@@ -5,22 +5,18 @@ tolerances / 10, the smoothing widths gap, sliding and angular halved, 32 / 8 mo
 from the same starts, and the paired differences ``best - other`` with their standard errors.
 
 CI re-verifies each design on the first few of those starts (`CI_STARTS`); the slow tier on all
-of them, the figures ``optimize/README.md`` states; and the slow tier runs each study again and
-checks that it still meets its requirement.
+of them, the figures ``optimize/README.md`` states. That each study, run again, still meets its
+requirement is a slow test (``tests/test_optimize.py``), not a claim: it states no number.
 """
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
-import tempfile
 import tomllib
 
 import numpy as np
 
 from drilljax.design.objectives import objective
-from drilljax.io.casefile import apply_override, load_case_dict, resolve
+from drilljax.io.casefile import load_case_dict
 from drilljax.model.build import build
 from drilljax.simulation.metrics import amplitude, bit_speed_stats, rms_radius
 from drilljax.simulation.simulate import check, simulate
@@ -38,10 +34,8 @@ def results() -> dict:
 
 
 def verification_case(study: dict, design: list[str], v: Variant, value: float | None = None):
-    d = load_case_dict(study["case"], [*study["study_overrides"], *design])
-    if value is not None:
-        d = resolve(apply_override(d, f"{study['robust_key']}={value!r}"))
-    d = v.apply(d)
+    robust = [] if value is None else [f"{study['robust_key']}={value!r}"]
+    d = v.apply(load_case_dict(study["case"], [*study["study_overrides"], *design, *robust]))
     sim, sm = d["simulation"], d["smoothing"]
     sim["rtol"], sim["atol"] = sim["rtol"] / 10, sim["atol"] / 10
     for k in ("gap", "sliding_speed", "angular_speed"):
@@ -80,17 +74,6 @@ def verify(name: str, starts: int, v: Variant) -> dict:
     return out
 
 
-def rerun(name: str) -> dict:
-    """Run study `name` again with its defaults and return its summary's verdicts."""
-    with tempfile.TemporaryDirectory() as tmp:
-        p = subprocess.run([sys.executable, str(ROOT / "optimize" / f"{name}.py"), "--out", tmp, "--no-progress"],
-                           capture_output=True, text=True)
-        if p.returncode != 0:
-            raise RuntimeError(f"optimize/{name}.py failed: {p.stderr[-2000:]}")
-        s = json.loads((ROOT.joinpath(tmp) / "summary.json").read_text())
-    return dict(requirement_met=bool(s["requirement_met"]))
-
-
 UNITS = {"rms": ("mm", 1e3), "amplitude": ("mm", 1e3), "stick_slip": ("1", 1.0), "bit_range": ("1", 1.0)}
 
 
@@ -109,7 +92,7 @@ def _paired(measurement, design, other, metric, scale):
 
 
 def _study_items(name: str, study: dict):
-    """``(measurements, claims)`` of one recorded study: its CI and full re-verifications and its rerun."""
+    """``(measurements, claims)`` of one recorded study: its CI and full re-verifications."""
     measurements, claims = [], []
     cmd = "python -m drilljax.studies.tier measure"
     for suffix, starts, tier in (("-ci", CI_STARTS, "ci"), ("", study["verify_starts"], "slow")):
@@ -133,12 +116,6 @@ def _study_items(name: str, study: dict):
                                     f"{metric}, best minus {other}", unit, (m,),
                                     _paired(m, "best", other, metric, scale),
                                     None if suffix else f"opt.{name}-ci.best-{other}.{metric}"))
-    m = f"optimize.{name}-rerun"
-    measurements.append(Measurement(m, lambda v, name=name: rerun(name), "ensemble", "slow", "optimize",
-                                    f"python optimize/{name}.py --out DIR", f"{name}: the whole study run again"))
-    claims.append(Claim(f"opt.{name}.requirement-met", f"{name}: run again, the study still meets its requirement",
-                        "", (m,), lambda r, m=m: bool(r[m]["requirement_met"]),
-                        f"opt.{name}-ci.best-{study['reference']}.{study['metrics'][0]}"))
     return measurements, claims
 
 
