@@ -11,7 +11,8 @@ The instant commands (``case list``, ``--help``, a misspelt case, an unknown key
 per repeat. With ``--before REV`` every figure is also measured for the drilljax of git revision
 REV (checked out into a temporary worktree and run from it), in the same run, so that the two
 columns come from the same machine under the same load. ``--reproduce`` adds
-``drilljax reproduce --quick`` with an empty cache (the first run on a fresh clone), once.
+``drilljax reproduce --quick`` with an empty cache (the first run on a fresh clone), once, for
+the current drilljax; ``--reproduce-before`` for REV too (it took 7-18 min at 1744c33).
 
     python benchmarks/bench_startup.py --before 1744c33
     python benchmarks/bench_startup.py --before 1744c33 --reproduce
@@ -83,6 +84,7 @@ def main():
     ap.add_argument("--repeats", type=int, default=3, help="calls per way and command (default 3)")
     ap.add_argument("--before", metavar="REV", help="also measure the drilljax of this git revision")
     ap.add_argument("--reproduce", action="store_true", help="also time `drilljax reproduce --quick`, cold")
+    ap.add_argument("--reproduce-before", action="store_true", help="the same for --before REV too")
     args = ap.parse_args()
     print(f"{platform.system()} {platform.release()} {platform.machine()}, {os.cpu_count()} CPUs, "
           f"load {os.getloadavg()[0]:.2f}; python {platform.python_version()}, jax {version('jax')}, "
@@ -95,7 +97,8 @@ def main():
                            check=True, capture_output=True)
             roots = {args.before: worktree, "now": ROOT}
         try:
-            results = {k: measure(r, args.repeats, args.reproduce, tmp) for k, r in roots.items()}
+            results = {k: measure(r, args.repeats, args.reproduce and (k == "now" or args.reproduce_before), tmp)
+                       for k, r in roots.items()}
         finally:
             if args.before:
                 subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(worktree)],
@@ -105,6 +108,9 @@ def main():
     for row in results["now"]:
         cells = []
         for h in heads:
+            if row not in results[h]:
+                cells.append("not measured")
+                continue
             t, n = results[h][row]
             cells.append(f"{t:8.2f} s" + (f" ({n:3d} programs)" if n is not None else " " * 15))
         print(f"{row:28s}" + "".join(f"{c:>24s}" for c in cells))

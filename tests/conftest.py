@@ -23,6 +23,15 @@ def compilation_cache(tmp_path_factory):
     return enable_compilation_cache()
 
 
+@pytest.fixture(scope="module", autouse=True)
+def drop_compiled_programs():
+    """After each test file, drop the programs it compiled (later files load theirs from the
+    run's disk cache): a worker that kept every program of the suite in memory ran out of the
+    memory the compiler maps code into ("LLVM ERROR: Unable to allocate section memory")."""
+    yield
+    jax.clear_caches()
+
+
 @pytest.fixture(scope="session")
 def rob():
     return drilljax.load_case("rob")
