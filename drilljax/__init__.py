@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
+from drilljax import _env  # noqa: F401  (the JAX settings, before JAX is imported)
 from drilljax._version import __version__
 
 # public name -> (module, name there)

@@ -33,38 +33,9 @@ result codes either way. It takes effect only if drilljax is imported before equ
 programs.
 """
 
-import importlib.util
-import os
-import pkgutil
+import jax  # noqa: E402  (after drilljax._env has set PJRT_NPROC)
 
+from drilljax._env import SETTINGS
 
-def _accelerator_plugin_installed() -> bool:
-    """Whether a PJRT plugin (CUDA, ROCm, ...) or libtpu is installed."""
-    try:
-        import jax_plugins  # namespace package of the PJRT plugins
-    except ImportError:
-        pass
-    else:
-        if any(True for _ in pkgutil.iter_modules(jax_plugins.__path__)):
-            return True
-    return any(importlib.util.find_spec(m) is not None
-               for m in ("jax_cuda12_plugin", "jax_cuda13_plugin", "jax_rocm7_plugin", "libtpu"))
-
-
-def _one_thread_cpu_pool() -> bool:
-    if "PJRT_NPROC" in os.environ or "NPROC" in os.environ:
-        return False
-    platforms = os.environ.get("JAX_PLATFORMS", "").strip().lower()
-    return platforms == "cpu" or (not platforms and not _accelerator_plugin_installed())
-
-
-if _one_thread_cpu_pool():
-    os.environ["PJRT_NPROC"] = "1"
-os.environ.setdefault("EQX_ON_ERROR", "nan")  # before equinox is imported: programs without callbacks
-
-import jax  # noqa: E402  (after PJRT_NPROC)
-
-jax.config.update("jax_enable_x64", True)
-# Random start i of a seed is the same key however many starts are drawn
-# (`drilljax.simulation.starts.start_key`).
-jax.config.update("jax_threefry_partitionable", True)
+for _name, _value in SETTINGS.items():
+    jax.config.update(_name, _value)

@@ -13,8 +13,8 @@ import drilljax
 ROOT = pathlib.Path(drilljax.__file__).resolve().parent
 # Layer of each top-level part of the package: a module may import from lower layers and from its
 # own sub-package; `physics` and `model` share a layer and import neither the other.
-LAYERS = {"_version": 0, "_config": 0, "errors": 0, "io": 1, "physics": 2, "model": 2, "simulation": 3, "analysis": 4,
-          "design": 5, "plots": 6, "studies": 7, "cli": 8}
+LAYERS = {"_version": 0, "_env": 0, "_config": 0.5, "errors": 0, "io": 1, "physics": 2, "model": 2, "simulation": 3,
+          "analysis": 4, "design": 5, "plots": 6, "studies": 7, "cli": 8}
 
 
 def _modules() -> dict[str, pathlib.Path]:

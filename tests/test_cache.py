@@ -131,11 +131,12 @@ def test_drilljax_cache_dir_off_stores_nothing(tmp_path):
     (("--json",), True, 100.0, False),
 ])
 def test_simulate_shows_a_progress_bar_for_long_runs_on_a_terminal(monkeypatch, flags, tty, duration, shown):
-    from drilljax.cli import main as cli
+    from drilljax.cli.commands import shows_progress
+    from drilljax.cli.parser import build_parser
 
-    args = cli.build_parser().parse_args(["simulate", "da", *flags])
+    args = build_parser().parse_args(["simulate", "da", *flags])
     monkeypatch.setattr(sys.stderr, "isatty", lambda: tty)
-    assert cli._progress(args, duration) is shown
+    assert shows_progress(args, duration) is shown
 
 
 def test_progress_and_no_progress_exclude_each_other(capsys):

@@ -46,7 +46,9 @@ def test_record_entry_is_complete(cid):
     assert e["command"] and e["recorded"] and e["uncertainty_from"]
     assert e["tier"] == ("slow" if any(tier.MEASUREMENTS[n].tier == "slow" for n in c.needs) else "ci")
     if isinstance(e["value"], float):
-        assert math.isfinite(e["value"]) and e["uncertainty"] > 0
+        assert math.isfinite(e["value"])
+        # a zero that every variant gives exactly is exact; any other number has an uncertainty
+        assert e["uncertainty"] > 0 or (e["value"] == 0.0 and e["uncertainty_from"].endswith("every one gives 0)"))
         assert e["k"] == (K_TRANSIENT if e["uncertainty_from"].startswith(("transient", "linear/transient"))
                           else K_SIGMA)
         assert e["tolerance"] == pytest.approx(e["k"] * e["uncertainty"], rel=1e-12)

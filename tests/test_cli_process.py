@@ -5,6 +5,7 @@ half-written, a sweep resumable afterwards."""
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -124,7 +125,8 @@ def test_ctrl_c_during_a_simulation(tmp_path):
     """SIGINT while the solve runs (its progress bar is moving): exit 130, one closing line, no
     traceback, and no output folder."""
     run = _Running(["simulate", "rob", "--duration", "600", "--progress", "--out", "run"], tmp_path)
-    rc, err = run.interrupt_when(lambda: b"%|" in run.err)  # the bar shows once the solve is stepping
+    # once the bar has moved past 0 %, the program is compiled and the solve is stepping
+    rc, err = run.interrupt_when(lambda: re.search(rb"\b[1-9]\d*%\|", bytes(run.err)) is not None)
     assert rc == 130, err
     lines = [line for line in err.splitlines() if line.strip()]
     assert lines[-1] == "drilljax: interrupted; nothing written", err[-500:]

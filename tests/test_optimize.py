@@ -275,8 +275,9 @@ def test_quick_masses_writes_plot_case_and_summary(quick_a):
         assert [float(row[i]) for i in (1, 2, 3)] == pytest.approx([1e3 * mean, 1e3 * lo, 1e3 * hi], rel=6e-4)
         assert row[4] == (", improvement confirmed" if hi < 0 else "")
     req = next(ln for ln in lines if ln.startswith("requirement ("))
-    assert req.endswith(f": {'met' if s['requirement_met'] else 'NOT met'} "
-                        "(best-paper_mode objective, best-paper_mode amplitude_D)")
+    _, rest = req.split(f": {'met' if s['requirement_met'] else 'NOT met'} "
+                              "(best-paper_mode objective, best-paper_mode amplitude_D)")
+    assert s["quick"] and rest.startswith("; a --quick run is a check of the pipeline")
     assert lines[-1] == f"wrote {out / 'best.toml'}, {out / 'convergence.png'}, {out / 'summary.json'}"
     assert set(s["verification"]["designs"]) == {"start", "paper_mode", "best"}
     # the total mass is fixed; every impactor keeps its floor

@@ -438,7 +438,12 @@ def test_each_run_and_ensemble_has_a_command_that_reruns_it(quick):
             assert args.command == "sweep" and len(axes) == 1 and axes[0].key == item.axis
             assert axes[0].values == tuple(item.values)
             assert args.ensemble == rp.n_members(item, quick) and args.seed == rp.ENSEMBLE_SEED
-            expected = rp._case(item, quick)
+            # every design of the sweep: the command's case at each grid value against the run's
+            for v in item.values:
+                at = f"{item.axis}={float(v)!r}"
+                assert _same_case(build(load_case_dict(args.case, [*args.overrides, at])),
+                                  build(load_case_dict(item.case, [*rp.run_overrides(item, quick), at]))), item.key
+            continue
         else:
             assert args.command == "simulate" and args.duration is None
             case = build(load_case_dict(args.case, args.overrides))

@@ -394,7 +394,8 @@ def test_simulate_json(capsys):
     assert set(s["impactor_speed_mm_s"]) == {"C", "D"}  # B, the collar's end, holds no impactor
     assert set(s["bit_rpm"]) == {"min", "max", "mean"}
     assert isinstance(s["stick_slip"], bool) and isinstance(s["impacts"], int) and s["steps"] > 0
-    assert s["start"] == {"string": "rest", "impactors": "rest"}  # the case's own start
+    start = drilljax.load_case_dict("rob")["simulation"]["start"]  # the case's own start ("rotating")
+    assert s["start"] == {"string": start, "impactors": start}
     assert s["buckled"] is False and s["lowest_lateral_eigenvalue"] > 0
 
 

@@ -21,7 +21,7 @@ def _compiling():
     enable_compilation_cache()
 
 
-def _progress(args, duration: float) -> bool:
+def shows_progress(args, duration: float) -> bool:
     """Whether `drilljax simulate` shows a progress bar: ``--progress``, or by default on a
     terminal for runs of `PROGRESS_MIN_DURATION` or more; never with ``--no-progress`` or ``--json``."""
     if args.no_progress or args.json:
@@ -166,7 +166,7 @@ def simulate(job: Job) -> None:
     case = build(job.resolved)
     seed = 0 if args.seed is None else args.seed
     y0 = None if args.random_start is None else case_start(case, start_key(seed, args.random_start))
-    result = check(run(case, y0=y0, progress=_progress(args, float(case.simulation.duration))))
+    result = check(run(case, y0=y0, progress=shows_progress(args, float(case.simulation.duration))))
     summ = summary(case, result) | {"start": _start(job.resolved, args.random_start, seed)}
     if summ["buckled"]:
         print(f"drilljax: warning: the string is buckled under operation.wob = {float(case.operation.wob):g} N "

@@ -271,6 +271,8 @@ def assess(claim: Claim, measurements: dict[str, Measurement], runs: dict[str, d
         k = K_TRANSIENT if "transient" in kinds else K_SIGMA
         if u < ROUND_OFF * abs(value):
             u, how = ROUND_OFF * abs(value), how + f" (below the round-off floor {ROUND_OFF:g} x |value|)"
+        elif u == 0.0:  # the value is 0 and so is every variant (no impacts, say): exact
+            how += " (exact: every one gives 0)"
     if not math.isfinite(value):
         raise ValueError(f"claim {claim.id}: the measured value is {value}")
     return entry | dict(value=value, uncertainty=u, uncertainty_from=how, k=k, tolerance=k * u)
@@ -285,8 +287,10 @@ def compare(entry: dict, measured) -> str | None:
         return f"recorded {entry['value']:.6g} {entry['unit']}, measured {value}"
     if abs(value - entry["value"]) <= entry["tolerance"]:
         return None
+    off = (f"off by {abs(value - entry['value']) / entry['uncertainty']:.1f} u" if entry["uncertainty"] > 0
+           else "the record is exact")
     return (f"recorded {entry['value']:.6g} {entry['unit']} (tolerance {entry['tolerance']:.3g}), measured "
-            f"{value:.6g}: off by {abs(value - entry['value']) / entry['uncertainty']:.1f} u")
+            f"{value:.6g}: {off}")
 
 
 # --- the documents ---------------------------------------------------------------------------------
