@@ -69,6 +69,10 @@ K_TRANSIENT = 9.46  # scipy.stats.t.ppf(1 - CHANCE / 2, 3) = 9.4649
 # XLA build to another: relative round-off of float64 accumulated over the solves
 # (condition numbers up to ~1e6 times eps ~ 2e-16).
 ROUND_OFF = 1e-10
+# A time simulation rounds differently on another CPU: paper.da-none's amplitude at D (10 s, a
+# regular stick-slip cycle) came out 14.616246367822 mm on the recording VM and 14.616246361457
+# mm in CI, at the same commit: a relative difference of 4.4e-10, the floor of a transient's u.
+CROSS_BUILD = 4.4e-10
 MARKER = re.compile(r"<!--c ([A-Za-z0-9_.:/+-]+)-->\s*([-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?)")
 
 
@@ -132,6 +136,9 @@ class Measurement:
     topic: str
     command: str
     doc: str = ""
+    # Absolute floor of a claim's u (in the claim's unit) where the variants cannot move the
+    # measurement and its numbers are differences of transients (validation.convergence).
+    floor: float = 0.0
 
     def __post_init__(self):
         if self.kind not in KINDS or self.tier not in ("ci", "slow"):
@@ -269,8 +276,11 @@ def assess(claim: Claim, measurements: dict[str, Measurement], runs: dict[str, d
         u = float(np.sqrt(np.mean(diffs**2))) if diffs.size else 0.0
         how = f"{'/'.join(sorted(kinds))}: RMS change under " + ", ".join(names)
         k = K_TRANSIENT if "transient" in kinds else K_SIGMA
-        if u < ROUND_OFF * abs(value):
-            u, how = ROUND_OFF * abs(value), how + f" (below the round-off floor {ROUND_OFF:g} x |value|)"
+        rel = CROSS_BUILD if "transient" in kinds else ROUND_OFF
+        floor = max([rel * abs(value)] + [measurements[n].floor for n in claim.needs])
+        if u < floor:
+            u, how = floor, how + (f" (below the round-off floor {rel:g} x |value|)" if floor == rel * abs(value)
+                                   else f" (below the measurement's round-off floor {floor:g} {claim.unit})")
         elif u == 0.0:  # the value is 0 and so is every variant (no impacts, say): exact
             how += " (exact: every one gives 0)"
     if not math.isfinite(value):

@@ -3,9 +3,11 @@ tolerance, mesh, basis and smoothing refinement (`drilljax.analysis.convergence.
 
 from __future__ import annotations
 
+import math
+
 from drilljax.analysis.convergence import study
 from drilljax.studies.tier.findings.common import claims
-from drilljax.studies.tier.record import Measurement, Variant
+from drilljax.studies.tier.record import CROSS_BUILD, Measurement, Variant
 
 IMPACTS = ("rtol / 10", "smoothing.gap / 2", "smoothing.sliding_speed / 2")
 TORSION = ("rtol / 10", "pipe mesh x 2", "lateral modes x 1.5", "torsional modes x 1.5", "smoothing.angular_speed / 2",
@@ -30,7 +32,9 @@ MEASUREMENTS = [
     Measurement("validation.convergence", _convergence, "linear", "ci", "validation",
                 "python -m drilljax.studies.tier measure validation.convergence",
                 "largest change of the metrics under refinement: rob with impactors, da's torsion spun up and "
-                "from the sudden start (6 s runs, last 2 s)"),
+                "from the sudden start (6 s runs, last 2 s)",
+                # a change 100 (m1 - m0) / m0 % of two metrics, each CROSS_BUILD off on another CPU
+                floor=100.0 * math.sqrt(2.0) * CROSS_BUILD),
 ]
 
 CLAIMS = claims("validation.convergence", "convergence", {
