@@ -126,7 +126,7 @@ def test_ctrl_c_during_a_simulation(tmp_path):
     traceback, and no output folder."""
     run = _Running(["simulate", "rob", "--duration", "600", "--progress", "--out", "run"], tmp_path)
     # once the bar has moved past 0 %, the program is compiled and the solve is stepping
-    rc, err = run.interrupt_when(lambda: re.search(rb"\b[1-9]\d*%\|", bytes(run.err)) is not None)
+    rc, err = run.interrupt_when(lambda: any(float(x) > 0 for x in re.findall(rb"([\d.]+)%\|", bytes(run.err))))
     assert rc == 130, err
     lines = [line for line in err.splitlines() if line.strip()]
     assert lines[-1] == "drilljax: interrupted; nothing written", err[-500:]
@@ -137,7 +137,10 @@ def test_ctrl_c_during_a_simulation(tmp_path):
 def test_ctrl_c_during_a_sweep_keeps_finished_chunks_and_resumes(tmp_path):
     """SIGINT after a sweep's first chunk: exit 130, one line saying what was kept, no dataset
     and no temporary file; the same command then resumes from the kept chunks."""
-    argv = ["sweep", "da", "--grid", "impactors.clearance=0.01:0.03:8", "--duration", "0.3", "--chunk", "1",
+    # 16 runs of 2 s, one per chunk: long enough that the signal lands before the last chunk, even
+    # with every program in the run's disk cache
+    n = 16
+    argv = ["sweep", "da", "--grid", f"impactors.clearance=0.01:0.03:{n}", "--duration", "2", "--chunk", "1",
             "--out", "s.nc"]
     partial = tmp_path / "s.nc.partial"
     rc, err = _Running(argv, tmp_path).interrupt_when(lambda: any(partial.glob("chunk_*.npz")))
@@ -145,12 +148,12 @@ def test_ctrl_c_during_a_sweep_keeps_finished_chunks_and_resumes(tmp_path):
     lines = [line for line in err.splitlines() if line.strip()]
     assert lines[-1].startswith("drilljax: interrupted; kept ") and "rerun the same command to resume" in lines[-1]
     kept = int(lines[-1].split("kept ")[1].split()[0])
-    assert 1 <= kept < 8 and kept == len(list(partial.glob("chunk_*.npz")))
+    assert 1 <= kept < n and kept == len(list(partial.glob("chunk_*.npz")))
     assert "Traceback" not in err
     assert not (tmp_path / "s.nc").exists()
     assert not [q for q in tmp_path.rglob(".tmp-*")]  # no temporary file left behind
     done = subprocess.run([sys.executable, "-m", "drilljax.cli", *argv], capture_output=True, text=True,
                           cwd=tmp_path, stdin=subprocess.DEVNULL, timeout=600)
     assert done.returncode == 0, done.stderr
-    assert f"{8 - kept} chunks computed, {kept} resumed" in done.stdout
+    assert f"{n - kept} chunks computed, {kept} resumed" in done.stdout
     assert (tmp_path / "s.nc").exists() and not partial.exists()
