@@ -13,8 +13,9 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
-from drilljax import _env  # noqa: F401  (the JAX settings, before JAX is imported)
 from drilljax._version import __version__
+
+importlib.import_module("drilljax._env")  # the JAX settings, before JAX is imported (binds no name here)
 
 # public name -> (module, name there)
 _API = {

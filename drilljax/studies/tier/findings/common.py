@@ -5,7 +5,12 @@ from __future__ import annotations
 from drilljax.studies.paper.runs import EVEN, HALF, MODE
 from drilljax.studies.tier.record import Claim, at
 
-__all__ = ["EVEN", "HALF", "MODE", "claims"]
+__all__ = ["EVEN", "HALF", "MODE", "claims", "measure_command"]
+
+
+def measure_command(name: str) -> str:
+    """The command that records measurement `name` (`drilljax.studies.tier.catalogue`)."""
+    return f"python -m drilljax.studies.tier measure {name}"
 
 
 def claims(measurement: str, prefix: str, items: dict[str, tuple], ci: dict[str, str] | None = None) -> list[Claim]:

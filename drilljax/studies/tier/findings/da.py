@@ -4,7 +4,7 @@ direction and `alpha`), and the Stribeck limit cycle from the concentric start a
 from __future__ import annotations
 
 from drilljax.studies.paper.runs import ST_MU035
-from drilljax.studies.tier.findings.common import EVEN, MODE, claims
+from drilljax.studies.tier.findings.common import EVEN, MODE, claims, measure_command
 from drilljax.studies.tier.record import Measurement, Variant
 from drilljax.studies.tier.runner import case_of, run_summary, start_of
 
@@ -51,7 +51,7 @@ def _mud(v: Variant) -> dict:
 
 
 def _m(name, fn, doc):
-    return Measurement(name, fn, "transient", "ci", "da", f"python -m drilljax.studies.tier measure {name}", doc)
+    return Measurement(name, fn, "transient", "ci", "da", measure_command(name), doc)
 
 
 MEASUREMENTS = [

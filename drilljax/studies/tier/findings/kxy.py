@@ -4,7 +4,7 @@
 
 from __future__ import annotations
 
-from drilljax.studies.tier.findings.common import MODE, claims
+from drilljax.studies.tier.findings.common import MODE, claims, measure_command
 from drilljax.studies.tier.record import Measurement, Variant
 from drilljax.studies.tier.runner import audit, case_of, run_summary, start_of
 
@@ -95,7 +95,7 @@ def _energy(v: Variant) -> dict:
 
 
 def _m(name, fn, doc):
-    return Measurement(name, fn, "transient", "ci", "kxy", f"python -m drilljax.studies.tier measure {name}", doc)
+    return Measurement(name, fn, "transient", "ci", "kxy", measure_command(name), doc)
 
 
 MEASUREMENTS = [

@@ -18,7 +18,7 @@ from drilljax.model.modal import complex_modes
 from drilljax.model.reports import modal_analysis
 from drilljax.physics.contact import hertz_qk
 from drilljax.simulation.dynamics import build_vector_field
-from drilljax.studies.tier.findings.common import EVEN, HALF, MODE, claims
+from drilljax.studies.tier.findings.common import EVEN, HALF, MODE, claims, measure_command
 from drilljax.studies.tier.record import Claim, Measurement, Variant
 from drilljax.studies.tier.runner import case_of, to_host
 
@@ -163,7 +163,7 @@ def _riding(v: Variant) -> dict:
 
 
 def _m(name, fn, doc):
-    return Measurement(name, fn, "linear", "ci", "modal", f"python -m drilljax.studies.tier measure {name}", doc)
+    return Measurement(name, fn, "linear", "ci", "modal", measure_command(name), doc)
 
 
 MEASUREMENTS = [

@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 
 from drilljax.analysis.steady import steady_metrics
 from drilljax.model.case import replace
-from drilljax.studies.tier.findings.common import claims
+from drilljax.studies.tier.findings.common import claims, measure_command
 from drilljax.studies.tier.record import Measurement, Variant
 from drilljax.studies.tier.runner import case_of, run_summary, start_of
 
@@ -73,7 +73,7 @@ def _linear(v: Variant) -> dict:
 
 
 def _m(name, fn, doc, kind="transient"):
-    return Measurement(name, fn, kind, "ci", "long", f"python -m drilljax.studies.tier measure {name}", doc)
+    return Measurement(name, fn, kind, "ci", "long", measure_command(name), doc)
 
 
 MEASUREMENTS = [

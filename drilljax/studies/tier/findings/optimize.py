@@ -20,6 +20,7 @@ from drilljax.io.casefile import load_case_dict
 from drilljax.model.build import build
 from drilljax.simulation.metrics import amplitude, bit_speed_stats, rms_radius
 from drilljax.simulation.simulate import check, simulate
+from drilljax.studies.tier.findings.common import measure_command
 from drilljax.studies.tier.record import ROOT, Claim, Estimate, Measurement, Variant
 from drilljax.studies.tier.runner import start_of
 
@@ -94,11 +95,10 @@ def _paired(measurement, design, other, metric, scale):
 def _study_items(name: str, study: dict):
     """``(measurements, claims)`` of one recorded study: its CI and full re-verifications."""
     measurements, claims = [], []
-    cmd = "python -m drilljax.studies.tier measure"
     for suffix, starts, tier in (("-ci", CI_STARTS, "ci"), ("", study["verify_starts"], "slow")):
         m = f"optimize.{name}{suffix}"
         measurements.append(Measurement(m, lambda v, name=name, starts=starts: verify(name, starts, v), "ensemble",
-                                        tier, "optimize", f"{cmd} {m}",
+                                        tier, "optimize", measure_command(m),
                                         f"{name}: the recorded designs re-verified on {starts} fresh starts"))
         metrics = list(study["metrics"]) + [f"rms-{x:g}" for x in study.get("robust_values", [])]
         for design in study["designs"]:

@@ -4,7 +4,7 @@ counterpart of the clearance ensemble for CI."""
 
 from __future__ import annotations
 
-from drilljax.studies.tier.findings.common import EVEN, claims
+from drilljax.studies.tier.findings.common import EVEN, claims, measure_command
 from drilljax.studies.tier.record import Claim, Estimate, Measurement, Variant
 from drilljax.studies.tier.runner import audit, case_of, run_summary, start_of
 
@@ -65,20 +65,16 @@ def _clearance_ci(v: Variant) -> dict:
     return ensemble_summary(ds)
 
 
-def _cmd(name):
-    return f"python -m drilljax.studies.tier measure {name}"
-
-
 MEASUREMENTS = [
-    Measurement("rob.starts", _starts, "transient", "ci", "rob", _cmd("rob.starts"),
+    Measurement("rob.starts", _starts, "transient", "ci", "rob", measure_command("rob.starts"),
                 "rob 286 kg at 10 mm for 100 s from a straight string, from rest and from random start 0"),
-    Measurement("rob.clearance-start0", _clearance_start0, "transient", "slow", "rob", _cmd("rob.clearance-start0"),
+    Measurement("rob.clearance-start0", _clearance_start0, "transient", "slow", "rob", measure_command("rob.clearance-start0"),
                 "rob 286 kg, random start 0 at 10 / 20 / 30 mm for 60 s, and the energy audit of 2 s more"),
-    Measurement("rob.normal-law", _normal_law, "transient", "ci", "rob", _cmd("rob.normal-law"),
+    Measurement("rob.normal-law", _normal_law, "transient", "ci", "rob", measure_command("rob.normal-law"),
                 "rob 286 kg, random start 0 at 10 / 20 / 30 mm for 60 s, textbook contact damping"),
-    Measurement("rob.clearance-short", _clearance_short, "transient", "ci", "rob", _cmd("rob.clearance-short"),
+    Measurement("rob.clearance-short", _clearance_short, "transient", "ci", "rob", measure_command("rob.clearance-short"),
                 "the same over 10 s"),
-    Measurement("rob.clearance-ci", _clearance_ci, "ensemble", "ci", "rob", _cmd("rob.clearance-ci"),
+    Measurement("rob.clearance-ci", _clearance_ci, "ensemble", "ci", "rob", measure_command("rob.clearance-ci"),
                 "rob 286 kg, random starts 0-2 at 10 / 20 / 30 mm for 10 s"),
 ]
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from drilljax.analysis.convergence import study
-from drilljax.studies.tier.findings.common import claims
+from drilljax.studies.tier.findings.common import claims, measure_command
 from drilljax.studies.tier.record import CROSS_BUILD, Measurement, Variant
 
 IMPACTS = ("rtol / 10", "smoothing.gap / 2", "smoothing.sliding_speed / 2")
@@ -30,7 +30,7 @@ def _convergence(v: Variant) -> dict:
 
 MEASUREMENTS = [
     Measurement("validation.convergence", _convergence, "linear", "ci", "validation",
-                "python -m drilljax.studies.tier measure validation.convergence",
+                measure_command("validation.convergence"),
                 "largest change of the metrics under refinement: rob with impactors, da's torsion spun up and "
                 "from the sudden start (6 s runs, last 2 s)",
                 # a change 100 (m1 - m0) / m0 % of two metrics, each CROSS_BUILD off on another CPU
