@@ -329,9 +329,9 @@ def stability_analysis(case, T, n_samples):
     tb = np.asarray(vf.model.tor_rows)[vf.bit_row]
     bit_speed = float(vf.spin) + Y[:, 2 * nl + vf.n_tor:][:, 2 * nl:2 * nl + vf.n_tor] @ tb
     imp_pos = Y[:, 2 * (2 * nl + vf.n_tor):][:, :2 * vf.n_imp].reshape(n_samples, -1, 2)
-    L = np.asarray(vf.model.lat_rows)[np.asarray(vf.station_rows, dtype=int)]
+    L = np.asarray(vf.model.station_lat)[:vf.n_imp]
     st = np.stack([Y[:, :nl] @ L.T, Y[:, nl:2 * nl] @ L.T], -1)
-    in_contact = np.linalg.norm(imp_pos - st, axis=-1) > float(vf.clearance)
+    in_contact = np.linalg.norm(imp_pos - st, axis=-1) > np.asarray(vf.clearance)
     records = []
     for i in range(1, n_samples - 1):  # interior samples (the ends coincide with a step boundary)
         lams, vecs = np.linalg.eig(J[i])

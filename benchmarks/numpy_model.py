@@ -129,8 +129,8 @@ def top_drive(spin, spin_up, t):
 
 # --- the vector field ---------------------------------------------------------------------------
 
-_SCALARS = ("spin", "clearance", "k_contact", "alpha", "friction", "r_impactor", "r_housing",
-            "damper_inertia", "damper_damping", "damper_friction_torque", "bit_static", "bit_ratio",
+_PER_IMPACTOR = ("clearance", "k_contact", "alpha", "friction", "r_impactor", "r_housing")
+_SCALARS = ("spin", "damper_inertia", "damper_damping", "damper_friction_torque", "bit_static", "bit_ratio",
             "bit_lambda", "unbalance_me", "gap_width", "sliding_width", "angular_width", "coulomb_decay",
             "spin_up")
 _MODAL = ("f0_per_spin", "stiffness_op", "rate_ops", "inertia_per_accel")
@@ -156,6 +156,7 @@ class NumpyVectorField:
     @classmethod
     def from_vector_field(cls, vf) -> NumpyVectorField:
         p = {k: float(np.asarray(getattr(vf, k))) for k in _SCALARS}
+        p.update({k: np.array(getattr(vf, k), dtype=np.float64) for k in _PER_IMPACTOR})
         p.update({k: np.array(getattr(vf.model, k), dtype=np.float64) for k in _MODAL})
         p["station_op"] = np.array(vf.stations.matrix, dtype=np.float64)
         p["point_op"] = np.array(vf.points.matrix, dtype=np.float64)

@@ -87,7 +87,7 @@ def run(study: Study, cfg: Config) -> dict:
 
     args, s = cfg.args, cfg.settings
     t_start = time.time()
-    space = design_space(cfg.free, cfg.bounds, cfg.base_dict)
+    space = design_space(cfg.free, cfg.bounds, cfg.base_dict, study)
     case = build(cfg.base_dict)
     obj = objs.objective(args.objective, args.point)
     if cfg.values is not None:
@@ -211,20 +211,22 @@ def run(study: Study, cfg: Config) -> dict:
     overrides = [*study.overrides, *_fidelity_overrides(cfg.base_dict), *args.overrides, *design_overrides(best_design)]
     best_dict = load_case_dict(args.case, overrides)
     best_dict["name"] = f"{cfg.base_dict['name']}-{study.name}-best"
-    best_dict["description"] = (f"optimize/{study.name}.py best design ({label}, step {i_best} of {s.steps}); "
+    best_dict["description"] = (f"{study.program} best design ({label}, step {i_best} of {s.steps}); "
                                 f"simulation settings as optimised: {s.lateral_modes}/{s.torsional_modes} modes, "
                                 f"{s.duration:g} s with a {s.window:g} s window")
     toml_text = to_toml(best_dict)
     back = Design.of(build(resolve(__import__("tomllib").loads(toml_text))))
-    check = np.allclose(np.asarray(back.masses), np.asarray(best_design.masses), rtol=1e-5) and all(
+    check = np.allclose(np.asarray(back.masses), np.asarray(best_design.masses), rtol=1e-5) and np.allclose(
+        np.asarray(back.positions), np.asarray(best_design.positions), rtol=1e-8) and all(
         math.isclose(float(getattr(back, k)), float(getattr(best_design, k)), rel_tol=1e-7)
-        for k in STUDY_FIELDS[1:])
+        for k in STUDY_FIELDS[2:])
     if not check:  # pragma: no cover
         raise RuntimeError("best.toml does not read back as the best design")
 
     summary = dict(
         study=study.name, title=study.title, requirement=study.requirement, quick=bool(args.quick),
-        command=shlex.join([sys.executable, f"optimize/{study.name}.py", *(cfg_argv(args))]),
+        command=shlex.join([sys.executable, *shlex.split(study.program), *(cfg_argv(args))]),
+        program=study.program,
         case=args.case, study_overrides=list(study.overrides), user_overrides=list(args.overrides),
         objective=dict(name=obj.name, unit=obj.unit, doc=obj.doc, label=label,
                        robust=None if cfg.values is None else dict(key=study.robust[0], values=list(cfg.values),
@@ -271,10 +273,13 @@ def cfg_argv(args) -> list[str]:
     return list(getattr(args, "_argv", []))
 
 
-def main(study: Study, argv=None) -> int:
-    """Run a study from the command line; returns the exit code (2: bad input, nothing written)."""
+def main(study: Study, argv=None, default_case: str | None = None) -> int:
+    """Run a study from the command line; returns the exit code (2: bad input, nothing written).
+    `default_case`: the baseline case when ``--case`` is not given (else ``da``)."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    prog = f"optimize/{study.name}.py"
+    if default_case is not None and not any(a == "--case" or a.startswith("--case=") for a in argv):
+        argv = ["--case", default_case, *argv]
+    prog = study.program
     try:
         from drilljax import _config  # noqa: F401  (float64)
 

@@ -79,8 +79,8 @@ def convergence_figure(summary: dict):
     flagged = np.array([r["flagged"] for r in h])
     steady = np.array([r["method"] == "steady" for r in h])
     free = summary["free"]
-    scalars = [f for f in free if f != "masses"]
-    n = 2 + ("masses" in free) + len(scalars)
+    scalars = [f for f in free if f not in ("masses", "positions")]
+    n = 2 + ("masses" in free) + ("positions" in free) + len(scalars)
     fig, axes = plt.subplots(n, 1, figsize=(7.5, 2.7 * n), constrained_layout=True)
     ax = axes[0]
     scale, u = _scaled("objective", summary["objective"]["unit"])
@@ -112,6 +112,14 @@ def convergence_figure(summary: dict):
         axes[k].set_title(f"masses (total {summary['total_mass']:g} kg), impactor 1 at the top (bottom band)",
                           fontsize=9)
         axes[k].legend(fontsize=6, ncol=m.shape[1], loc="upper left", title="impactor", title_fontsize=6)
+        k += 1
+    if "positions" in free:
+        p = np.array([r["design"]["positions"] for r in h])
+        axes[k].plot(steps, p, marker=".")
+        axes[k].invert_yaxis()
+        axes[k].set_ylabel("station depth below the collar top (m)")
+        axes[k].set_xlabel("step")
+        axes[k].set_title("station depths, one line per station", fontsize=9)
         k += 1
     units = {"clearance": ("mm", 1e3), "damper_inertia": ("kg m^2", 1.0), "damper_friction": ("-", 1.0),
              "damper_damping": ("N m s/rad", 1.0)}

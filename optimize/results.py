@@ -15,7 +15,7 @@ import tomli_w
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results.toml"
-FIELDS = {"masses": "impactors.masses", "clearance": "impactors.clearance",
+FIELDS = {"masses": "impactors.masses", "positions": "impactors.offsets", "clearance": "impactors.clearance",
           "damper_inertia": "torsional_damper.inertia", "damper_friction": "torsional_damper.friction",
           "damper_damping": "torsional_damper.damping"}
 METRICS = {"stick_slip": ["stick_slip", "bit_range"]}  # per objective; the whirl objectives: rms and amplitude
@@ -25,14 +25,18 @@ def overrides(design: dict) -> list[str]:
     """``--set`` assignments of a design dict of a summary (its free and fixed fields alike)."""
     out = []
     for field, key in FIELDS.items():
+        if field not in design:  # a summary from before stations had depths
+            continue
         v = design[field]
-        out.append(f"{key}=[{', '.join(f'{m:.6g}' for m in v)}]" if isinstance(v, list) else f"{key}={v:.9g}")
+        digits = ".9g" if field == "positions" else ".6g"
+        out.append(f"{key}=[{', '.join(f'{m:{digits}}' for m in v)}]" if isinstance(v, list) else f"{key}={v:.9g}")
     return out
 
 
 def entry(summary: dict, commit: str) -> dict:
     s, v = summary["settings"], summary["verification"]
-    out = dict(command=f"python optimize/{summary['study']}.py --out DIR", commit=commit, case=summary["case"],
+    program = summary.get("program", f"optimize/{summary['study']}.py")
+    out = dict(command=f"python {program} --out DIR", commit=commit, case=summary["case"],
                study_overrides=summary["study_overrides"] + summary["user_overrides"], seed=s["seed"],
                point="D", metrics=METRICS.get(summary["objective"]["name"], ["rms", "amplitude"]),
                reference=next(iter(summary["references"]), "start"), verify_starts=v["starts"],

@@ -10,7 +10,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-STUDY_FIELDS = ("masses", "clearance", "damper_inertia", "damper_friction", "damper_damping")
+STUDY_FIELDS = ("masses", "positions", "clearance", "damper_inertia", "damper_friction", "damper_damping")
+
 
 class UsageError(Exception):
     """Bad command-line input: reported in one line on stderr, exit code 2, nothing written."""
@@ -72,6 +73,16 @@ class Study:
     show: tuple[str, ...] = ("objective", "amplitude")  # verification metrics in the plot and the report
     must_beat: tuple[tuple[str, str], ...] = (("start", "objective"),)  # (design, metric): the requirement
     bounds: tuple[tuple[str, float, float], ...] = ()  # the study's own defaults (before --bounds)
+    # The geometry of the stations' space (`drilljax.design.space.DesignSpace.for_case`): the least
+    # distance between two stations (m; default the start's smallest) and the range of their depths.
+    pitch: float | None = None
+    span: tuple[float, float] | None = None
+    script: str = ""  # the script and its own arguments, e.g. "f_subs.py --subs 2" (default NAME.py)
+
+    @property
+    def program(self) -> str:
+        """``optimize/SCRIPT`` with the script's own arguments."""
+        return f"optimize/{self.script or self.name + '.py'}"
 
 
 # --- command line ---------------------------------------------------------------------------------
@@ -79,7 +90,7 @@ class Study:
 
 def build_parser(study: Study) -> argparse.ArgumentParser:
     s = study.settings
-    p = _Parser(prog=f"optimize/{study.name}.py", description=study.title,
+    p = _Parser(prog=study.program, description=study.title,
                 epilog="Defaults are the full run; --quick is a tiny configuration for tests. "
                        "Outputs: best.toml, convergence.png and summary.json in --out.")
     p.add_argument("--case", default="da", help="built-in case name or path to a TOML file (default da)")
@@ -276,7 +287,7 @@ def configure(study: Study, argv) -> Config:
         raise UsageError(f"--point: the case has no point {args.point!r} (points: {', '.join(dict(case.points))})")
     if "masses" in free and len(base_dict["impactors"]["masses"]) < 2:
         raise UsageError("impactors.masses: the mass distribution needs at least two impactors")
-    space = design_space(free, bounds, base_dict)
+    space = design_space(free, bounds, base_dict, study)
     dropped = {n: "changes a field that is not free" for n, d in refs.items()
                if not _expressible(d, base_dict, free)}  # e.g. the paper's masses with --free clearance
     if "masses" in free:
@@ -308,6 +319,11 @@ def _expressible(ref: dict, base: dict, free) -> bool:
     for d in (a, b):
         if "masses" in free:
             d["impactors"]["masses"] = None
+            for st in d["impactors"]["stations"]:
+                st["mass"] = st["length"] = None
+        if "positions" in free:
+            for st in d["impactors"]["stations"]:
+                st["offset"] = None
         for f in free:
             if f in SCALARS:
                 section, key = SCALARS[f].split(".")
@@ -322,17 +338,24 @@ def _case_value(d: dict, name: str) -> float:
     return float(d[section][key])
 
 
-def design_space(free, bounds, base_dict):
+def design_space(free, bounds, base_dict, study: Study | None = None):
+    """The `DesignSpace` of the baseline: the study's bounds, the start's total mass with a floor of
+    at most 1 kg (a tenth of the mean mass), and for stations the geometry of `DesignSpace.for_case`."""
     from drilljax.design.space import DesignSpace
+    from drilljax.model.build import build
 
     default = {n: (lo, hi) for n, lo, hi in DesignSpace(free=()).bounds}
     default.update(bounds)
     masses = base_dict["impactors"]["masses"]
-    kwargs = dict(free=tuple(free), bounds=tuple((n, lo, hi) for n, (lo, hi) in default.items()))
-    if masses:
+    kwargs = dict(bounds=tuple((n, lo, hi) for n, (lo, hi) in default.items()))
+    try:
+        if not masses:
+            return DesignSpace(free=tuple(free), **kwargs)
         kwargs["total_mass"] = float(sum(masses))
         kwargs["mass_floor"] = min(1.0, 0.1 * float(sum(masses)) / len(masses))
-    try:
-        return DesignSpace(**kwargs)
+        if study is not None and study.span is not None:
+            kwargs["span"] = tuple(study.span)
+        return DesignSpace.for_case(build(base_dict), tuple(free), pitch=None if study is None else study.pitch,
+                                    **kwargs)
     except ValueError as e:
         raise UsageError(str(e)) from None

@@ -46,7 +46,7 @@ def beam_case(length: float, od: float, id_: float, elements: int = 40, *, wob: 
         operation=dict(condition="da", wob=wob, rpm=0.0),
         sections=dict(shaft=sec),
         impactors=dict(masses=[]),
-        torsional_damper=dict(mass=0.0, enabled=False),
+        torsional_damper=dict(geometry="paper", mass=0.0, enabled=False),
         cross_coupling=dict(points=[]),
         supports=dict(lateral_pins=["B"]),
         lumped_masses=[dict(point="B", mass=tip_mass, polar_inertia=tip_polar_inertia)],

@@ -10,7 +10,7 @@ import numpy as np
 
 import drilljax
 from drilljax.cli.main import main
-from drilljax.model.assembly import U, V, W, axial_tension, collar_stations, dof
+from drilljax.model.assembly import U, V, W, axial_tension, dof
 from drilljax.simulation.dynamics import build_vector_field
 from drilljax.simulation.simulate import simulate
 from drilljax.simulation.starts import initial_state
@@ -59,10 +59,10 @@ def _riding_start(vf, lam, z, amplitude, row_d):
     op = np.asarray(vf.stations.matrix)
     pos, vel = (op @ q).reshape(3, ni)[:2].T, (op @ qd).reshape(3, ni)[:2].T
     r = np.linalg.norm(pos, axis=-1)
-    clearance, whirl = float(vf.clearance), lam.imag
+    clearance, whirl = float(vf.clearance[0]), lam.imag
     load = np.asarray(vf.imp_mass) * whirl**2 * (r + clearance)  # centripetal load on the wall
-    reach = clearance + (load / float(vf.k_contact)) ** (2 / 3)  # clearance plus Hertz penetration
-    roll = float(vf.spin) + (float(vf.spin) - whirl) * clearance / float(vf.r_impactor)  # no slip
+    reach = clearance + (load / float(vf.k_contact[0])) ** (2 / 3)  # clearance plus Hertz penetration
+    roll = float(vf.spin) + (float(vf.spin) - whirl) * clearance / float(vf.r_impactor[0])  # no slip
     return eqx.tree_at(
         lambda s: (s.q, s.qd, s.imp_pos, s.imp_vel, s.imp_spin), y0,
         (jnp.asarray(q), jnp.asarray(qd), jnp.asarray(pos * (1 + reach / r)[:, None]),
@@ -75,13 +75,13 @@ def test_attach_impactors_adds_each_mass_once():
     att = drilljax.attach_impactors(case)
     masses = np.asarray(case.impactors.masses)
     assert att.impactors.masses.shape == (0,)
-    assert [dict(att.points)[f"impactor{i + 1}"] for i in range(9)] == collar_stations(case).tolist()
+    assert [dict(att.points)[f"impactor{i + 1}"] for i in range(9)] == list(case.impactors.nodes)
     # Their weight was carried before and is carried now, once: the axial load is unchanged.
     for before, after in zip(axial_tension(case), axial_tension(att), strict=True):
         np.testing.assert_allclose(after, before, rtol=1e-12)
     # Translational mass grows by each impactor's mass in u, v and w at its station; nothing else.
     dM = np.array(drilljax.assemble(att)["mass"] - drilljax.assemble(case)["mass"])
-    dofs = np.array([[dof(i, j) for j in (U, V, W)] for i in collar_stations(case)])
+    dofs = np.array([[dof(i, j) for j in (U, V, W)] for i in case.impactors.nodes])
     np.testing.assert_allclose(dM[dofs, dofs], np.repeat(masses[:, None], 3, axis=1), rtol=1e-12)
     dM[dofs, dofs] = 0.0
     assert np.abs(dM).max() == 0.0

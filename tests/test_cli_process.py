@@ -12,6 +12,7 @@ import sys
 import threading
 import time
 
+import numpy as np
 import pytest
 
 # Run `drilljax.cli.main.main(argv)` in a fresh interpreter and report its exit code and the
@@ -89,7 +90,9 @@ def test_case_show_is_the_case_a_run_builds(tmp_path):
     (tmp_path / "da.toml").write_text(out)
     a = drilljax.load_case(tmp_path / "da.toml")
     b = drilljax.load_case("da", ["impactors.clearance=0.02"])
-    assert float(a.impactors.clearance) == float(b.impactors.clearance) == 0.02
+    np.testing.assert_array_equal(np.asarray(a.impactors.clearance), np.asarray(b.impactors.clearance))
+    assert set(np.asarray(a.impactors.clearance).tolist()) == {0.02}
+    np.testing.assert_array_equal(np.asarray(a.impactors.offsets), np.asarray(b.impactors.offsets))
     assert a.n_nodes == b.n_nodes and a.points == b.points
 
 

@@ -31,17 +31,17 @@ def random_state(vf, rng, *, bit_speed=None, penetrations=PENETRATIONS):
     y0, unravel = ravel_pytree(initial_state(vf, "rest"))
     nl, nt, ni = vf.n_lat, vf.n_tor, vf.n_imp
     m = vf.model
-    L, T = np.asarray(m.lat_rows), np.asarray(m.tor_rows)
+    T = np.asarray(m.tor_rows)
     q = np.concatenate([0.05 * rng.standard_normal(2 * nl), 0.5 * rng.standard_normal(nt)])
     qd = np.concatenate([0.5 * rng.standard_normal(2 * nl), 2.0 * rng.standard_normal(nt)])
     if bit_speed is not None:  # shift the torsional rates so that spin + T[bit] @ qd_t = bit_speed
         tb = T[vf.bit_row]
         qd[2 * nl:] += (bit_speed - float(vf.spin) - tb @ qd[2 * nl:]) * tb / (tb @ tb)
-    rows = np.asarray(vf.station_rows, dtype=int)
-    st_pos = np.stack([L @ q[:nl], L @ q[nl:2 * nl]], -1)[rows]
-    st_vel = np.stack([L @ qd[:nl], L @ qd[nl:2 * nl]], -1)[rows]
+    S = np.asarray(m.station_lat)[:ni]
+    st_pos = np.stack([S @ q[:nl], S @ q[nl:2 * nl]], -1)
+    st_vel = np.stack([S @ qd[:nl], S @ qd[nl:2 * nl]], -1)
     ang = rng.uniform(0, 2 * np.pi, ni)
-    radius = float(vf.clearance) + np.resize(np.asarray(penetrations), ni)
+    radius = np.asarray(vf.clearance) + np.resize(np.asarray(penetrations), ni)
     imp_pos = st_pos + radius[:, None] * np.stack([np.cos(ang), np.sin(ang)], -1)
     imp_vel = st_vel + 0.3 * rng.standard_normal((ni, 2))
     imp_spin = float(vf.spin) * (1.0 + 0.5 * rng.standard_normal(ni))

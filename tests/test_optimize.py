@@ -17,7 +17,8 @@ import drilljax
 
 ROOT = Path(__file__).resolve().parents[1]
 OPT = ROOT / "optimize"
-SCRIPTS = ("a_masses", "b_torsional_damper", "c_clearance", "d_robust_rpm")
+SCRIPTS = ("a_masses", "b_torsional_damper", "c_clearance", "d_robust_rpm", "e_buildable", "f_subs --subs 2",
+           "f_subs --subs 3", "f_subs --subs 5", "buildable --study clearance", "buildable --study robust")
 SMOOTHED = ("gap", "sliding_speed", "angular_speed")  # the widths the verification halves
 
 
@@ -233,7 +234,8 @@ def check_outputs(out: Path, s: dict, name: str):
     case = drilljax.load_case(out / "best.toml")
     best = s["best"]
     np.testing.assert_allclose(np.asarray(case.impactors.masses), best["masses"], rtol=1e-5)
-    assert float(case.impactors.clearance) == pytest.approx(best["clearance"], rel=1e-7)
+    np.testing.assert_allclose(np.asarray(case.impactors.clearance), best["clearance"], rtol=1e-7)
+    np.testing.assert_allclose(np.asarray(case.impactors.offsets), best["positions"], rtol=1e-8)
     assert float(case.torsional_damper.inertia) == pytest.approx(best["damper_inertia"], rel=1e-7)
     assert float(case.torsional_damper.friction) == pytest.approx(best["damper_friction"], rel=1e-7)
     assert float(case.torsional_damper.damping) == pytest.approx(best["damper_damping"], rel=1e-7)
@@ -321,8 +323,45 @@ def test_quick_other_studies(name, extra, tmp_path):
 def test_each_study_run_again_with_its_defaults_meets_its_requirement(name, tmp_path):
     """The whole study, as optimize/README.md runs it: its best design must beat the designs its
     requirement names on the independent verification's paired confidence interval."""
-    p = subprocess.run([sys.executable, str(OPT / f"{name}.py"), "--out", str(tmp_path), "--no-progress"],
+    script, *own = name.split()
+    p = subprocess.run([sys.executable, str(OPT / f"{script}.py"), *own, "--out", str(tmp_path), "--no-progress"],
                        cwd=ROOT, capture_output=True, text=True)
     assert p.returncode == 0, p.stderr[-2000:]
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["requirement_met"], (s["requirement"], s["requirement_checks"], s["verification"]["paired"])
+
+
+def test_quick_buildable_study_keeps_its_design_buildable(tmp_path):
+    """(e): masses and depths move, every iterate stays in the space (masses below what a cup holds
+    at the fixed total, stations a pitch apart inside the span), and best.toml is a case that
+    loads, so its cups fit."""
+    s, _ = quick("e_buildable", tmp_path, "--steps", "2")
+    pitch, (lo, hi) = 1.2, (0.6, 11.8)
+    per_metre = 7850.0 * np.pi * 0.0525**2
+    for h in s["history"]:
+        m, p = np.asarray(h["design"]["masses"]), np.asarray(h["design"]["positions"])
+        assert m.sum() == pytest.approx(286.2, rel=1e-9) and np.all(m <= per_metre * (pitch - 0.1) + 1e-9)
+        assert p[0] >= lo - 1e-12 and p[-1] <= hi + 1e-12 and np.all(np.diff(p) >= pitch - 1e-9)
+    assert s["history"][-1]["design"]["positions"] != s["history"][0]["design"]["positions"]
+    case = drilljax.load_case(tmp_path / "best.toml")
+    np.testing.assert_allclose(np.asarray(case.impactors.offsets), s["best"]["positions"], rtol=1e-8)
+    assert case.impactors.geometry == "slug" and case.torsional_damper.node == case.node("B")
+
+
+@pytest.mark.parametrize("script,flag,value", [("f_subs", "--subs", "4"), ("buildable", "--study", "damper")])
+def test_a_study_family_needs_a_known_member(script, flag, value):
+    p = run_script(script, flag, value)
+    assert p.returncode == 2 and p.stdout == "" and len(p.stderr.splitlines()) == 1 and flag in p.stderr
+
+
+def test_quick_robust_buildable_study_moves_depths_and_clearance_together(tmp_path):
+    """(d) on the buildable space: the slug's ceiling follows the clearance (R1 = R2 - clearance), so
+    every iterate's masses fit their cups at that iterate's clearance."""
+    s, _ = quick("buildable", tmp_path, "--study", "robust", "--steps", "2")
+    for h in s["history"]:
+        d = h["design"]
+        cap = 7850.0 * np.pi * (0.0625 - d["clearance"]) ** 2 * (1.2 - 0.1)
+        assert 0.002 <= d["clearance"] <= 0.025 and max(d["masses"]) <= cap + 1e-9
+        assert sum(d["masses"]) == pytest.approx(286.2, rel=1e-9)
+    case = drilljax.load_case(tmp_path / "best.toml")
+    np.testing.assert_allclose(np.asarray(case.impactors.housing_radius), 0.0625, rtol=1e-12)

@@ -161,7 +161,7 @@ def overhung_rotor():
     raw = dict(
         name="rotor", gravity=0.0, operation=dict(condition="rob", rpm=0.0),
         sections=dict(shaft=dict(length=1.0, outer_diameter=0.05, inner_diameter=0.0, elements=10)),
-        impactors=dict(masses=[]), torsional_damper=dict(mass=0.0), cross_coupling=dict(points=[]),
+        impactors=dict(masses=[]), torsional_damper=dict(geometry="paper", mass=0.0), cross_coupling=dict(points=[]),
         points=dict(P=dict(section="shaft", offset=0.6)), supports=dict(lateral_pins=["P"]),
         lumped_masses=[dict(point="B", mass=20.0, polar_inertia=0.4, diametral_inertia=0.2)],
     )

@@ -424,7 +424,7 @@ def test_each_run_and_ensemble_has_a_command_that_reruns_it(quick):
         assert args.command == "sweep" and args.method == "steady" and args.ensemble is None
         expected = build(load_case_dict(item.case, item.overrides))
         assert [a.key for a in axes] == ["impactors.clearance"]
-        assert axes[0].values == (float(expected.impactors.clearance),)
+        assert axes[0].values == (float(expected.impactors.clearance[0]),)
         assert _same_case(case, expected), item.key
     for item in (*RUNS, *ENSEMBLES):
         argv = shlex.split(rp.command(item, quick))

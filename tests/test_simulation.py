@@ -134,7 +134,7 @@ def test_power_balance_counts_the_cross_coupled_stiffness():
     ang = rng.uniform(0, 2 * np.pi, vf.n_imp)
     n = jnp.asarray(np.stack([np.cos(ang), np.sin(ang)], -1))
     y = eqx.tree_at(lambda s: (s.imp_pos, s.imp_vel, s.imp_spin), y,
-                    (pos + (vf.clearance + 2e-6) * n, vel + 0.05 * jnp.asarray(rng.normal(size=(vf.n_imp, 2))),
+                    (pos + (vf.clearance[:, None] + 2e-6) * n, vel + 0.05 * jnp.asarray(rng.normal(size=(vf.n_imp, 2))),
                      jnp.asarray(rng.normal(size=vf.n_imp))))
     f = vf.forces(0.0, y)
     assert float(jnp.min(f.contact.normal_force)) > 100.0  # every impactor presses on its wall
@@ -475,9 +475,7 @@ def test_stacked_operators_are_the_per_plane_equations():
     np.testing.assert_allclose(s[2 * r:, 1], T @ dt, rtol=1e-12, atol=1e-15)
     # The rows the force laws use: v, w, twist at each collar station; twist at the bit and at
     # the unbalance point, v and w at the unbalance point (by node, not by position in a list).
-    from drilljax.model.assembly import collar_stations
-
-    st = [m.nodes.index(n) for n in collar_stations(case).tolist()[:vf.n_imp]]
+    st = [m.nodes.index(n) for n in case.impactors.nodes[:vf.n_imp]]
     b, u = m.nodes.index(case.node("B")), m.nodes.index(case.node(case.unbalance.point))
     z = np.zeros((len(st), 2 * nl))
     expected_station = np.concatenate([np.hstack([L[st], z[:, :nl], z[:, :T.shape[1]]]),

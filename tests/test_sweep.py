@@ -308,8 +308,9 @@ def test_grid_of_listed_values():
 
 def test_the_schema_knows_which_values_the_built_case_fixes():
     """`Key.static` (what `drilljax.io.grid` refuses to sweep without building the case) is true
-    exactly for the float keys the `Case` pytree holds as static fields, and the grid's methods
-    are the sweep's."""
+    exactly for the float keys the `Case` pytree holds as static fields or does not hold at all
+    (the geometry limits and dimensions that building the case turns into its leaves), and the
+    grid's methods are the sweep's."""
     import jax
 
     from drilljax.design.sweep import METHODS
@@ -328,7 +329,10 @@ def test_the_schema_knows_which_values_the_built_case_fixes():
                 if key.kind != "float":
                     continue
                 dotted = ".".join(p for p in (table, name, k) if p)
-                traced = isinstance(get(case, dotted), jax.Array)
+                try:
+                    traced = isinstance(get(case, dotted), jax.Array)
+                except AttributeError:  # consumed when the case is built (a cup's least wall, ...)
+                    traced = False
                 assert traced != key.static, dotted
                 checked += 1
     assert checked > 40 and SCHEMA["points"]["offset"].static  # points are resolved to nodes when built

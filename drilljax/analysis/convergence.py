@@ -24,6 +24,8 @@ def refinements(resolved: dict) -> dict[str, list[str]]:
     out = {
         "rtol / 10": [f"simulation.rtol={sim['rtol'] / 10}", f"simulation.atol={sim['atol'] / 10}"],
         "pipe mesh x 2": [f"sections.{pipe}.elements={2 * n_pipe}"],
+        # every section's: the impactor stations and the damper stay where they are (by depth)
+        "mesh x 2": [f"sections.{name}.elements={2 * s['elements']}" for name, s in resolved["sections"].items()],
         "lateral modes x 1.5": [f"simulation.lateral_modes={int(1.5 * sim['lateral_modes'])}"],
         "torsional modes x 1.5": [f"simulation.torsional_modes={int(1.5 * sim['torsional_modes'])}"],
     }

@@ -87,7 +87,7 @@ def residual(x, vf: VectorField):
     y = unpack(vf, x)
     dy = vf(0.0, y)
     turn = turn_rate(vf, y)
-    st_speed = vf.spin + vf.string_motion(y)[3][vf.rows] if vf.n_imp else jnp.zeros(0)
+    st_speed = vf.spin + vf.stations.motion(y.qd)[1] if vf.n_imp else jnp.zeros(0)
     spin_res = dy.imp_spin - SPIN_RELAXATION * (y.imp_spin - st_speed)
     damper_res = dy.damper_speed if vf.damper_enabled else vf.spin - y.damper_speed
     r = State(q=dy.q - vf.spin * turn.q, qd=dy.qd - vf.spin * turn.qd,

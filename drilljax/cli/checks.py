@@ -94,9 +94,9 @@ def _simulate(args) -> Job:
         sim["duration"] = check_duration(args.duration, sim["save_rate"], "--duration")
         sim["window"] = min(sim["window"], sim["duration"])
     imp = resolved["impactors"]
-    if args.random_start is not None and not (imp["enabled"] and len(imp["masses"]) > 0):
+    if args.random_start is not None and not (imp["enabled"] and imp["masses"]):
         raise UsageError("--random-start: the case simulates no impactors (impactors.enabled = false "
-                         "or impactors.masses = [])")
+                         "or no impactors.stations)")
     return Job(args, resolved)
 
 

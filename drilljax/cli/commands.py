@@ -151,7 +151,7 @@ def _start(resolved: dict, random_start: int | None, seed: int) -> dict:
     if random_start is not None:
         return {"string": string, "impactors": "random", "index": random_start, "seed": seed,
                 "spread": DEFAULT_SPREAD}
-    return {"string": string, "impactors": string if imp["enabled"] and len(imp["masses"]) else "none"}
+    return {"string": string, "impactors": string if imp["enabled"] and imp["masses"] else "none"}
 
 
 def simulate(job: Job) -> None:

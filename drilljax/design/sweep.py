@@ -111,13 +111,15 @@ METHODS: dict[str, Callable] = {"transient": transient, "steady": steady}
 
 
 def check_case_axis(case: Case, axis: Axis) -> Axis:
-    """`drilljax.io.grid.check_axis`, and that `case` has a scalar float at the axis's key."""
+    """`drilljax.io.grid.check_axis`, and that `case` has a scalar float at the axis's key (or one per
+    impactor station, all of which the axis sets)."""
     axis = check_axis(axis)
     try:
         leaf = get(case, axis.key)
     except (AttributeError, KeyError, StopIteration, TypeError):
         raise SweepError(f"--grid {axis.key}: the case has no such value") from None
-    if not isinstance(leaf, jax.Array) or jnp.shape(leaf) != ():
+    per_station = axis.key.startswith("impactors.") and jnp.ndim(leaf) == 1  # one value sets every station's
+    if not isinstance(leaf, jax.Array) or not (jnp.shape(leaf) == () or per_station):
         raise SweepError(f"--grid {axis.key}: not a scalar of the built case, so it cannot be swept")
     return axis
 
@@ -155,7 +157,7 @@ def _bytes_per_run(case: Case) -> int:
     """Rough size of one run's saved outputs (window samples x values per sample)."""
     sim = case.simulation
     samples = int(round(min(sim.window, sim.duration) * sim.save_rate)) + 1
-    n_imp = int(case.impactors.masses.shape[0])
+    n_imp = case.impactors.count
     return 8 * samples * (4 * case.n_nodes + 6 * n_imp + 8)
 
 

@@ -9,7 +9,6 @@ checks a case before it loads the model (`drilljax.model.build` makes the pytree
 from __future__ import annotations
 
 import copy
-import difflib
 import math
 import tomllib
 from importlib import resources
@@ -18,7 +17,10 @@ from pathlib import Path
 import tomli_w
 
 from drilljax.errors import CaseError
+from drilljax.io.damper import resolve_damper
 from drilljax.io.schema import ARRAY_TABLES, NAMED_TABLES, SCHEMA, SECTION, Key
+from drilljax.io.stations import resolve_impactors
+from drilljax.io.values import check_table, check_value, suggest  # noqa: F401  (check_value, suggest: re-exported)
 
 AUTO_POINTS = ("O", "A", "B", "D")
 MAX_OUTPUT_SAMPLES = 10_000_000  # duration x save_rate; each sample holds ~150 floats per run
@@ -70,12 +72,6 @@ def schema_at(parts: list[str]) -> Key | dict | None:
     return node
 
 
-def suggest(word: str, choices) -> str:
-    """``"; did you mean X?"`` for the closest of `choices` to `word`, or ``""`` if none is close."""
-    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
-    return f"; did you mean {close[0]}?" if close else ""
-
-
 def all_keys(raw: dict | None = None) -> list[str]:
     """Every dotted key a case can set with ``--set`` (named tables with the names `raw` has)."""
     out = []
@@ -97,6 +93,10 @@ def apply_override(raw: dict, assignment: str) -> dict:
     key, text = (s.strip() for s in assignment.split("=", 1))
     parts = key.split(".")
     spec = schema_at(parts)
+    if parts[:2] == ["impactors", "stations"]:
+        raise CaseError(f"{key}: the stations are an array of tables, which --set cannot name; set all of them "
+                        "with impactors.masses=[...] or impactors.offsets=[...], or write [[impactors.stations]] in "
+                        "a case file")
     if not isinstance(spec, Key):
         if parts[0] in ARRAY_TABLES:
             raise CaseError(f"{key}: an array of tables cannot be set with --set; write [[{parts[0]}]] "
@@ -127,71 +127,6 @@ def apply_override(raw: dict, assignment: str) -> dict:
     return out
 
 
-def check_value(key: str, spec: Key, value):
-    """Check one value of `key` against its schema entry `spec`; return it normalised (a `CaseError`
-    naming the key if it does not fit)."""
-    kind = spec.kind
-    if kind in ("float", "int"):
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if kind == "int":
-            ok = isinstance(value, int) and not isinstance(value, bool)
-        if not ok:
-            raise CaseError(f"{key}: must be {'an integer' if kind == 'int' else 'a number'}, got {value!r}")
-        if not math.isfinite(value):
-            raise CaseError(f"{key}: must be finite, got {value}")
-        _bound(key, spec.check, value)
-        return float(value) if kind == "float" else int(value)
-    if kind == "floats":
-        if not isinstance(value, list):
-            raise CaseError(f"{key}: must be a list of numbers, got {value!r}")
-        return [check_value(f"{key}[{i}]", Key("float", spec.unit, "", check="positive"), v)
-                for i, v in enumerate(value)]
-    if kind == "strs":
-        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-            raise CaseError(f"{key}: must be a list of point names, got {value!r}")
-        return list(value)
-    if kind == "bool":
-        if not isinstance(value, bool):
-            raise CaseError(f"{key}: must be true or false, got {value!r}")
-        return value
-    if not isinstance(value, str):
-        raise CaseError(f"{key}: must be a string, got {value!r}")
-    if kind == "choice" and value not in spec.choices:
-        raise CaseError(f"{key}: must be one of {', '.join(spec.choices)}, got {value!r}")
-    return value
-
-
-def _bound(key, check, v):
-    if check == "positive" and not v > 0:
-        raise CaseError(f"{key}: must be positive, got {v}")
-    if check == "nonnegative" and not v >= 0:
-        raise CaseError(f"{key}: must not be negative, got {v}")
-    if check == "tolerance" and not 0 < v < 1:
-        raise CaseError(f"{key}: must lie in (0, 1), got {v}")
-    if check == "fraction" and not 0 <= v <= 1:
-        raise CaseError(f"{key}: must lie in [0, 1], got {v}")
-    if check == "poisson" and not 0 <= v < 0.5:
-        raise CaseError(f"{key}: must lie in [0, 0.5), got {v}")
-
-
-def _table(prefix: str, spec: dict, raw: dict, required: bool = False) -> dict:
-    if not isinstance(raw, dict):
-        raise CaseError(f"{prefix}: must be a table")
-    for k in raw:
-        if k not in spec:
-            raise CaseError(f"{prefix}.{k}: unknown key{suggest(k, spec)}")
-    out = {}
-    for k, s in spec.items():
-        key = f"{prefix}.{k}"
-        if k in raw:
-            out[k] = check_value(key, s, raw[k])
-        elif s.default is None and required:
-            raise CaseError(f"{key}: missing")
-        else:
-            out[k] = copy.deepcopy(s.default)
-    return out
-
-
 def resolve(raw: dict) -> dict:
     """Merge defaults into a raw case dict and validate it (every check a run makes, the output
     grid's size among them); returns the full case dict."""
@@ -201,19 +136,23 @@ def resolve(raw: dict) -> dict:
     out: dict = {}
     for k in ("name", "description", "gravity"):
         out[k] = check_value(k, SCHEMA[k], raw[k]) if k in raw else SCHEMA[k].default
-    for k in ("operation", "impactors", "torsional_damper", "bit", "cross_coupling", "unbalance", "supports",
+    for k in ("operation", "bit", "cross_coupling", "unbalance", "supports",
               "simulation", "smoothing"):
-        out[k] = _table(k, SCHEMA[k], raw.get(k, {}))
+        out[k] = check_table(k, SCHEMA[k], raw.get(k, {}))
     sections = raw.get("sections")
     if not isinstance(sections, dict) or not sections:
         raise CaseError("sections: at least one section is required")
     out["sections"] = {}
     for name, sec in sections.items():
-        s = _table(f"sections.{name}", SECTION, sec, required=True)
+        s = check_table(f"sections.{name}", SECTION, sec, required=True)
         if not s["inner_diameter"] < s["outer_diameter"]:
             raise CaseError(f"sections.{name}.inner_diameter: must be smaller than outer_diameter "
                             f"({s['inner_diameter']} >= {s['outer_diameter']})")
         out["sections"][name] = s
+    out["impactors"] = resolve_impactors(raw.get("impactors", {}), out["sections"])
+    out["torsional_damper"] = resolve_damper(
+        check_table("torsional_damper", SCHEMA["torsional_damper"], raw.get("torsional_damper", {})),
+        out["sections"], out["impactors"])
     out["points"] = {}
     points = raw.get("points", {})
     if not isinstance(points, dict):
@@ -221,7 +160,7 @@ def resolve(raw: dict) -> dict:
     for name, pt in points.items():
         if name in AUTO_POINTS:
             raise CaseError(f"points.{name}: {name} is defined by the mesh and cannot be set")
-        p = _table(f"points.{name}", SCHEMA["points"], pt, required=True)
+        p = check_table(f"points.{name}", SCHEMA["points"], pt, required=True)
         sec = out["sections"].get(p["section"])
         if sec is None:
             raise CaseError(f"points.{name}.section: no section named {p['section']!r}")
@@ -232,7 +171,7 @@ def resolve(raw: dict) -> dict:
         items = raw.get(k, [])
         if not isinstance(items, list):
             raise CaseError(f"{k}: must be an array of tables ([[{k}]])")
-        out[k] = [_table(f"{k}[{i}]", SCHEMA[k], it, required=True) for i, it in enumerate(items)]
+        out[k] = [check_table(f"{k}[{i}]", SCHEMA[k], it, required=True) for i, it in enumerate(items)]
     _check_consistency(out)
     check_duration(out["simulation"]["duration"], out["simulation"]["save_rate"])
     return out
@@ -259,12 +198,6 @@ def check_duration(duration, save_rate: float, key: str = "simulation.duration")
 
 
 def _check_consistency(c: dict) -> None:
-    collar_name, collar = list(c["sections"].items())[-1]
-    n_st = collar["elements"] - 1
-    masses = c["impactors"]["masses"]
-    if masses and len(masses) != n_st:
-        raise CaseError(f"impactors.masses: needs one mass per interior node of {collar_name} "
-                        f"({n_st}), got {len(masses)}")
     sim = c["simulation"]
     if sim["window"] > sim["duration"]:
         raise CaseError(f"simulation.window: {sim['window']} s is longer than simulation.duration {sim['duration']} s")

@@ -115,8 +115,9 @@ def check_axis(axis: Axis, resolved: dict | None = None) -> Axis:
     key = axis.key
     parts = key.split(".")
     spec = schema_at(parts)
-    if parts[0] in ARRAY_TABLES:
-        raise SweepError(f"--grid {key}: {parts[0]} is an array of tables, whose entries --grid cannot "
+    if parts[0] in ARRAY_TABLES or parts[:2] == ["impactors", "stations"]:
+        table = ".".join(parts[:2]) if parts[0] == "impactors" else parts[0]
+        raise SweepError(f"--grid {key}: {table} is an array of tables, whose entries --grid cannot "
                          "name; sweep the case file's values with one --set per run")
     if not isinstance(spec, Key):
         raise SweepError(f"--grid {key}: unknown key{suggest(key, all_keys(resolved))}")

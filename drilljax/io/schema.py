@@ -10,6 +10,8 @@ from dataclasses import dataclass, replace
 
 STARTS = ("rest", "rotating", "straight", "riding")  # `simulation.start`: `drilljax.simulation.starts.initial_state`
 DAMPING_LAWS = ("relative_velocity", "normal")  # `impactors.damping_along`: `drilljax.physics.contact.impact_forces`
+IMPACTOR_GEOMETRIES = ("slug", "paper")  # `impactors.geometry`: `drilljax.io.stations`, `drilljax.model.case.Impactors`
+DAMPER_GEOMETRIES = ("cylinder", "paper")  # `torsional_damper.geometry`: `drilljax.io.damper`
 
 
 @dataclass(frozen=True)
@@ -65,26 +67,71 @@ SCHEMA: dict = {
     },
     "impactors": {
         "enabled": Key("bool", "-", "Whether the impactors are simulated (their weight is always carried).", True),
-        "masses": Key("floats", "kg", "One mass per interior collar node, top to bottom; [] for none.", []),
-        "clearance": Key("float", "m", "Radial clearance between impactor and housing.", 0.010, "positive"),
-        "friction": Key("float", "-", "Sliding friction coefficient impactor/housing (paper: 0.4).", 0.4, "nonnegative"),
+        "geometry": Key("choice", "-", "`slug`: each impactor is a cylindrical slug (outer radius `radius`, bore "
+                        "`bore`, a crowned contact band of axial radius `crown_radius`) in a cylindrical cup of radius "
+                        "`radius + clearance` machined into the collar; its mass, polar inertia, Hertz curvatures and "
+                        "lever arms follow from those dimensions and `density`, and its cup must fit inside the collar "
+                        "with `min_wall` to spare. `paper`: the reference paper's idealisation, a sphere of radius "
+                        "`radius` whose mass is given independently (docs/assumptions.md, \"Impactor geometry\").",
+                        "slug", choices=IMPACTOR_GEOMETRIES, static=True),
+        "masses": Key("floats", "kg", "The stations' masses in order, replacing each station's `mass` (a slug's "
+                      "length follows); [] removes every station. Default: the stations' own.", None),
+        "offsets": Key("floats", "m", "The stations' depths in order (each below the top of its section), replacing "
+                       "each station's `offset`. With `masses` of the same length but not as many as the stations: a new set "
+                       "of stations, each with the table's values, in the first station's section. Default: the "
+                       "stations' own.", None),
+        "clearance": Key("float", "m", "Radial clearance between impactor and cup (a station may set its own).",
+                         0.010, "positive"),
+        "friction": Key("float", "-", "Sliding friction coefficient impactor/cup (paper: 0.4).", 0.4, "nonnegative"),
         "alpha": Key("float", "s/m", "Hunt-Crossley damping constant (steel 0.1-0.6).", 0.3, "nonnegative"),
         "damping_along": Key("choice", "-", "Direction of the Hunt-Crossley damping force: along the whole "
                              "relative velocity of the centres (the paper's Eqs 10, 13-14) or along the line of "
                              "centres only, on the rate of penetration (`drilljax.physics.contact.impact_forces`).",
                              "relative_velocity", choices=DAMPING_LAWS),
-        "radius": Key("float", "m", "Radius R1 of the impactor's spherical contact face; the housing cup "
-                      "radius is R2 = R1 + clearance; J_I = m R1^2 / 2.", 0.05, "positive"),
-        "youngs_modulus": Key("float", "Pa", "Impactor Young's modulus (housing: the collar's).", 2.1e11, "positive"),
+        "radius": Key("float", "m", "Impactor radius R1 (the cup's is R2 = R1 + clearance). `paper`: the sphere's "
+                      "(default 0.05); `slug`: the slug's outer radius, default the largest whose cup leaves "
+                      "`min_wall` of collar wall: D_collar / 2 - min_wall - clearance.", None, "positive"),
+        "bore": Key("float", "m", "`slug`: radius of the slug's through-bore (0: solid).", 0.0, "nonnegative"),
+        "crown_radius": Key("float", "m", "`slug`: radius of the crown of the slug's contact band in the axial "
+                            "plane, which makes the contact a Hertz point contact (Eq. A1).", 0.5, "positive"),
+        "density": Key("float", "kg/m^3", "`slug`: impactor material density (steel 7850; tungsten alloy "
+                       "17000-18500).", 7850.0, "positive"),
+        "youngs_modulus": Key("float", "Pa", "Impactor Young's modulus (cup: the collar's).", 2.1e11, "positive"),
         "poisson_ratio": Key("float", "-", "Impactor Poisson's ratio.", 0.3, "poisson"),
+        "min_wall": Key("float", "m", "`slug`: least collar wall left outside a cup: D_collar / 2 - (radius + "
+                        "clearance) must be at least this.", 0.0125, "positive", static=True),
+        "min_spacing": Key("float", "m", "Least axial length of collar between two cups (a cup is as long as its "
+                           "slug, or 2 radius for `paper`); every cup lies inside its section.", 0.1,
+                           "nonnegative", static=True),
     },
     "torsional_damper": {
         "enabled": Key("bool", "-", "Whether the torsional damper is fitted (its weight is always carried).", True),
-        "mass": Key("float", "kg", "Damper mass, carried by the collar base.", 226.0, "nonnegative"),
-        "inertia": Key("float", "kg m^2", "Damper polar moment of inertia J_A.", 0.4, "positive"),
-        "friction": Key("float", "-", "Friction coefficient mu_A between damper and collar base.", 0.002, "nonnegative"),
+        "geometry": Key("choice", "-", "`cylinder`: a steel cylinder (`length`, `radius`, `bore`, `density`) standing "
+                        "on a thrust face at its base inside the collar; its mass, polar inertia and friction radius "
+                        "(uniform pressure on the face) follow from those, and it must fit inside its section with "
+                        "`min_wall` to spare and clear of every slug's cup. `paper`: `mass`, `inertia` and "
+                        "`friction_radius` given as numbers (the reference paper's Table 1).", "cylinder",
+                        choices=DAMPER_GEOMETRIES, static=True),
+        "section": Key("str", "-", "Section in which the damper sits. Default: the last (the collar).", None, static=True),
+        "offset": Key("float", "m", "Depth of the damper's base (its support) below the top of that section; the "
+                      "damper's mud damping and support friction act on the string's twist there. Default: the "
+                      "section's bottom (the bit B, as in the paper).", None, "nonnegative", static=True),
+        "mass": Key("float", "kg", "`paper`: damper mass (default 226), carried by the string at its base; "
+                    "`cylinder`: derived.", None, "nonnegative"),
+        "inertia": Key("float", "kg m^2", "`paper`: polar moment of inertia J_A (default 0.4); `cylinder`: derived, "
+                       "m (radius^2 + bore^2) / 2.", None, "positive"),
+        "friction": Key("float", "-", "Friction coefficient mu_A between damper and its support.", 0.002, "nonnegative"),
         "damping": Key("float", "N m s/rad", "Mud damping c_M between damper and collar.", 8.0, "nonnegative"),
-        "friction_radius": Key("float", "m", "Mean radius at which mu_A acts: T_A = mu_A m_A g r_A.", 0.04, "positive"),
+        "friction_radius": Key("float", "m", "Radius at which mu_A acts: T_A = mu_A m_A g r_A. `paper`: given "
+                               "(default 0.04); `cylinder`: derived, (2/3)(radius^3 - bore^3)/(radius^2 - bore^2), a "
+                               "flat annular face under uniform pressure.", None, "positive"),
+        "length": Key("float", "m", "`cylinder`: length (Table 1: 2.5-6 m).", 2.5, "positive", static=True),
+        "radius": Key("float", "m", "`cylinder`: outer radius; default the largest that leaves `min_wall` of its "
+                      "section's wall.", None, "positive", static=True),
+        "bore": Key("float", "m", "`cylinder`: radius of a through-bore (0: solid).", 0.0, "nonnegative", static=True),
+        "density": Key("float", "kg/m^3", "`cylinder`: material density (Table 1: 8000).", 7850.0, "positive", static=True),
+        "min_wall": Key("float", "m", "`cylinder`: least wall of its section left outside the damper's chamber.",
+                        0.0125, "positive", static=True),
     },
     "bit": {
         "model": Key("choice", "-", "Torque-on-bit law.", "coulomb", choices=("coulomb", "stribeck", "none")),
@@ -150,6 +197,19 @@ SCHEMA: dict = {
     },
 }
 
+# One impactor station (`[[impactors.stations]]`): where it sits, and what it holds. A key left out
+# takes the `[impactors]` table's value.
+STATION = {
+    "section": Key("str", "-", "Section in which the station lies."),
+    "offset": Key("float", "m", "Depth of the station's centre below the top of that section.", None, "nonnegative"),
+    "mass": Key("float", "kg", "Impactor mass (`paper`), or the slug's, which sets its length (`slug`); give "
+                "this or `length`.", None, "positive"),
+    "length": Key("float", "m", "`slug`: slug length, which sets its mass; give this or `mass`.", None, "positive"),
+    **{k: SCHEMA["impactors"][k] for k in ("clearance", "friction", "alpha", "radius", "bore", "crown_radius",
+                                            "density", "youngs_modulus", "poisson_ratio")},
+}
+STATION = {k: replace(v, default=None) if k not in ("section", "offset") else v for k, v in STATION.items()}
+
 # Every simulation setting is static: it fixes the output grid, the tolerances or a threshold.
 SCHEMA["simulation"] = {k: replace(v, static=True) for k, v in SCHEMA["simulation"].items()}
 
@@ -183,6 +243,16 @@ def reference_markdown() -> str:
                 else ("derived" if s.default is None else f"`{s.default!r}`")
             choices = f" One of: {', '.join(s.choices)}." if s.choices else ""
             lines.append(f"| `{k}` | {s.unit} | {default} | {s.doc}{choices} |")
+        if table == "impactors":
+            lines += ["", "### impactors.stations", "",
+                      "`[[impactors.stations]]`, an array of tables, top to bottom: one per impactor, placed by "
+                      "depth (the mesh need not have a node there). A key left out takes the `[impactors]` table's "
+                      "value; a swept or replaced table value (`impactors.clearance`, ...) sets every station's.",
+                      "", "| key | unit | default | meaning |", "|---|---|---|---|"]
+            for k, st in STATION.items():
+                default = "required" if k in ("section", "offset") else "the table's" if k in SCHEMA["impactors"] \
+                    else "-"
+                lines.append(f"| `{k}` | {st.unit} | {default} | {st.doc} |")
     return "\n".join(lines) + "\n"
 
 

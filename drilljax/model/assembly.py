@@ -16,6 +16,7 @@ import numpy as np
 from drilljax.model.case import Case
 from drilljax.model.elements import element_matrices
 from drilljax.model.sections import area
+from drilljax.model.stations import station_rows
 
 U, V, W, PHI, PSI_V, PSI_W = range(6)
 NODE_DOFS = 6
@@ -55,8 +56,8 @@ def node_depths(case: Case) -> jax.Array:
     return jnp.concatenate([jnp.zeros(1), jnp.cumsum(el.length)])
 
 
-def collar_stations(case: Case) -> np.ndarray:
-    """Node indices of the interior collar nodes (one impactor each)."""
+def collar_interior_nodes(case: Case) -> np.ndarray:
+    """Node indices of the interior collar nodes (whose motion a simulation records)."""
     b = case.n_nodes - 1
     return np.arange(b - case.collar.elements + 1, b)
 
@@ -64,9 +65,13 @@ def collar_stations(case: Case) -> np.ndarray:
 def lumped_weights(case: Case) -> jax.Array:
     """Mass (kg) hung at each node but not part of the beam: impactors, damper, lumped masses."""
     m = jnp.zeros(case.n_nodes)
-    if case.impactors.masses.shape[0]:
-        m = m.at[collar_stations(case)].add(case.impactors.masses)
-    m = m.at[case.node("B")].add(case.torsional_damper.mass)
+    if case.impactors.count:
+        m = m + case.impactors.masses @ station_rows(case).axial
+    td = case.torsional_damper
+    if td.xi == 0.0:  # static: on a node (the paper's: the bit B)
+        m = m.at[td.node].add(td.mass)
+    else:
+        m = m.at[td.node].add((1.0 - td.xi) * td.mass).at[td.node + 1].add(td.xi * td.mass)
     for lm in case.lumped_masses:
         m = m.at[case.node(lm.point)].add(lm.mass)
     return m

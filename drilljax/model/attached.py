@@ -22,14 +22,14 @@ from __future__ import annotations
 
 import dataclasses
 
+import jax
 import jax.numpy as jnp
 
-from drilljax.model.assembly import collar_stations
 from drilljax.model.case import Case, Lumped
 
 
 def attach_impactors(case: Case) -> Case:
-    """The case with every impactor replaced by a lumped mass at its collar station.
+    """The case with every impactor replaced by a lumped mass at its station's node.
 
     Each impactor becomes a `Lumped` mass (its own mass) at a new named point
     ``impactor1``, ``impactor2``, ... on its station's node, and the case keeps no
@@ -44,9 +44,13 @@ def attach_impactors(case: Case) -> Case:
     unchanged.
     """
     imp = case.impactors
-    if not imp.enabled or imp.masses.shape[0] == 0:
+    if not imp.enabled or imp.count == 0:
         return case
-    nodes = collar_stations(case)[: imp.masses.shape[0]]
+    nodes = imp.nodes
+    between = [i for i, n in enumerate(nodes) if n < 0]
+    if between:
+        raise ValueError(f"impactors.stations[{between[0]}]: lies between nodes; attach_impactors puts each impactor "
+                         "on its station's node (refine the mesh so that a node falls on every station)")
     names = tuple(f"impactor{i + 1}" for i in range(len(nodes)))
     taken = set(dict(case.points)) & set(names)
     if taken:
@@ -56,7 +60,7 @@ def attach_impactors(case: Case) -> Case:
                   for i, name in enumerate(names))
     return dataclasses.replace(
         case,
-        impactors=dataclasses.replace(imp, masses=imp.masses[:0]),
+        impactors=dataclasses.replace(jax.tree_util.tree_map(lambda x: x[:0], imp), sections=(), nodes=()),
         points=case.points + tuple(zip(names, (int(n) for n in nodes), strict=True)),
         lumped_masses=case.lumped_masses + lumps,
     )

@@ -11,6 +11,7 @@ from pathlib import Path
 import jax.numpy as jnp
 
 from drilljax.io.casefile import check_duration, load_case_dict, node_of_points
+from drilljax.io.stations import OWN, slug_radius, station_value
 from drilljax.model.case import (
     Bit,
     Case,
@@ -28,6 +29,48 @@ from drilljax.model.case import (
 from drilljax.model.sections import area
 
 
+def station_node(c: dict, station: dict) -> int:
+    """The node a station sits on (within 1e-9 of an element's length), or -1 between nodes."""
+    node = 0
+    for name, s in c["sections"].items():
+        if name == station["section"]:
+            x = station["offset"] / (s["length"] / s["elements"])
+            return node + round(x) if abs(x - round(x)) < 1e-9 else -1
+        node += s["elements"]
+    raise KeyError(station["section"])
+
+
+def damper_position(c: dict) -> dict:
+    """``{node, xi}`` of the torsional damper's base: the element holding it and the fraction along it
+    (a base on a node is on that node, ``xi = 0``; the bottom of the string is the last node)."""
+    td, node = c["torsional_damper"], 0
+    for name, s in c["sections"].items():
+        if name == td["section"]:
+            x = td["offset"] / (s["length"] / s["elements"])
+            e = min(int(x + 1e-9), s["elements"])
+            xi = x - e
+            return {"node": node + e, "xi": 0.0 if abs(xi) < 1e-9 else float(xi)}
+        node += s["elements"]
+    raise KeyError(td["section"])
+
+
+def impactors(c: dict) -> Impactors:
+    """The `Impactors` of a resolved case dict: each station's values (its own or the table's), its
+    mass from the table's `masses` (which `resolve` fills from the stations), a slug's radius
+    from its cup where the case does not give it."""
+    imp, st = c["impactors"], c["impactors"]["stations"]
+    sec = [c["sections"][s["section"]] for s in st]
+    per = lambda vals: jnp.asarray(vals, dtype=jnp.float64).reshape(-1)  # noqa: E731
+    mass = imp["masses"]  # each station's (`drilljax.io.stations.station_mass`), or as a caller set them
+    if len(mass) != len(st):
+        raise ValueError(f"impactors.masses: {len(mass)} masses for {len(st)} stations")
+    own = {k: per([station_value(imp, s, k) for s in st]) for k in OWN if k != "radius"}
+    return Impactors(offsets=per([s["offset"] for s in st]), masses=per(mass),
+                     radius=per([slug_radius(imp, s, q) for s, q in zip(st, sec, strict=True)]), **own,
+                     sections=tuple(s["section"] for s in st), nodes=tuple(station_node(c, s) for s in st),
+                     enabled=imp["enabled"], geometry=imp["geometry"], damping_along=imp["damping_along"])
+
+
 def build(c: dict) -> Case:
     """The `Case` pytree of a resolved case dict (its run's output grid checked by `check_duration`)."""
     check_duration(c["simulation"]["duration"], c["simulation"]["save_rate"])
@@ -36,7 +79,6 @@ def build(c: dict) -> Case:
         Section(**{k: f(v) for k, v in s.items() if k != "elements"}, elements=s["elements"], name=name)
         for name, s in c["sections"].items()
     )
-    imp = c["impactors"]
     td = c["torsional_damper"]
     op = c["operation"]
     bit = c["bit"]
@@ -47,11 +89,10 @@ def build(c: dict) -> Case:
         ub_mass = raw["density"] * area(raw["outer_diameter"], raw["inner_diameter"]) * raw["length"]
     return Case(
         sections=sections,
-        impactors=Impactors(masses=jnp.asarray(imp["masses"], dtype=jnp.float64).reshape(-1),
-                            **{k: f(v) for k, v in imp.items() if k not in ("masses", "enabled", "damping_along")},
-                            enabled=imp["enabled"], damping_along=imp["damping_along"]),
-        torsional_damper=TorsionalDamper(**{k: f(v) for k, v in td.items() if k != "enabled"},
-                                         enabled=td["enabled"]),
+        impactors=impactors(c),
+        torsional_damper=TorsionalDamper(**{k: f(td[k]) for k in ("mass", "inertia", "friction", "damping",
+                                                                   "friction_radius")},
+                                         enabled=td["enabled"], **damper_position(c)),
         operation=Operation(rpm=f(op["rpm"]), wob=f(op["wob"]), condition=op["condition"],
                             spin_up=float(op["spin_up"])),
         bit=Bit(static_torque=f(bit["static_torque"]), torque_per_wob=f(bit["torque_per_wob"]),

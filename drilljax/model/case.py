@@ -34,33 +34,84 @@ class Section(eqx.Module):
 
 
 class Impactors(eqx.Module):
-    """Free impact masses inside the collar, one per interior collar node.
+    """Free impact masses in cups of the string, one per station, each placed by depth.
 
-    With ``enabled = False`` the impactors are not simulated but their weight is
-    still carried by the string (the paper's comparisons keep it, so that the
-    critical speed does not shift); ``masses = []`` removes them altogether.
+    Every float field is one value per station, top to bottom. A station is a depth below
+    the top of its section (`sections`, `offsets`); the mesh does not place it (a station
+    between nodes acts through the element's shape functions, `drilljax.model.stations`).
+    The impactor's geometry (`geometry`, the properties below) gives its polar inertia,
+    lever arms and Hertz curvatures: a cylindrical ``slug`` (outer radius `radius`, bore
+    `bore`, crowned contact band `crown_radius`, length ``mass / (density area)``) or the
+    paper's sphere of radius `radius` and independent mass. The cup's radius is
+    ``radius + clearance``. With ``enabled = False`` the impactors are not simulated but their
+    weight is still carried by the string (the paper's comparisons keep it, so that the
+    critical speed does not shift); no stations removes them altogether.
     """
 
-    masses: Float[Array, " n"]  # kg, top to bottom; empty = no impactors
-    clearance: Scalar  # m, radial gap between impactor and housing
-    friction: Scalar  # -, sliding friction coefficient impactor/housing
-    alpha: Scalar  # s/m, Hunt-Crossley damping constant
-    radius: Scalar  # m, R1 of the impactor's spherical contact face; housing R2 = R1 + clearance
-    youngs_modulus: Scalar  # Pa, impactor material
-    poisson_ratio: Scalar  # -, impactor material
+    offsets: Float[Array, " n"]  # m, depth of each station below the top of its section
+    masses: Float[Array, " n"]  # kg
+    clearance: Float[Array, " n"]  # m, radial gap between impactor and cup
+    friction: Float[Array, " n"]  # -, sliding friction coefficient impactor/cup
+    alpha: Float[Array, " n"]  # s/m, Hunt-Crossley damping constant
+    radius: Float[Array, " n"]  # m, R1: the slug's outer radius (the sphere's for `paper`)
+    bore: Float[Array, " n"]  # m, the slug's bore radius (`slug`)
+    crown_radius: Float[Array, " n"]  # m, the slug's contact crown in the axial plane (`slug`)
+    density: Float[Array, " n"]  # kg/m^3 (`slug`)
+    youngs_modulus: Float[Array, " n"]  # Pa, impactor material
+    poisson_ratio: Float[Array, " n"]  # -, impactor material
+    sections: tuple[str, ...] = eqx.field(static=True)  # the section of each station
+    # The node each station sat on when the case was built (-1: between nodes), for reports by point.
+    nodes: tuple[int, ...] = eqx.field(static=True)
     enabled: bool = eqx.field(static=True)
+    geometry: str = eqx.field(static=True, default="slug")  # "slug" | "paper"
     damping_along: str = eqx.field(static=True, default="relative_velocity")  # "relative_velocity" | "normal"
+
+    @property
+    def count(self) -> int:
+        return int(self.masses.shape[0])
+
+    @property
+    def housing_radius(self) -> Float[Array, " n"]:
+        """R2 = R1 + clearance, m: the cup's radius, the lever arm of friction on the collar."""
+        return self.radius + self.clearance
+
+    @property
+    def axial_curvature_radius(self) -> Float[Array, " n"]:
+        """Radius (m) of the impactor's contact face in the axial plane: the crown (`slug`) or R1 (`paper`)."""
+        return self.crown_radius if self.geometry == "slug" else self.radius
+
+    @property
+    def polar_inertia(self) -> Float[Array, " n"]:
+        """J_I, kg m^2: ``m (R1^2 + bore^2) / 2`` of a slug, ``m R1^2 / 2`` as the paper takes it."""
+        if self.geometry == "slug":
+            return 0.5 * self.masses * (self.radius**2 + self.bore**2)
+        return 0.5 * self.masses * self.radius**2
+
+    @property
+    def lengths(self) -> Float[Array, " n"]:
+        """Axial length (m) of each cup: the slug's, ``m / (density pi (R1^2 - bore^2))``, or 2 R1 (`paper`)."""
+        if self.geometry == "slug":
+            return self.masses / (self.density * jnp.pi * (self.radius**2 - self.bore**2))
+        return 2.0 * self.radius
 
 
 class TorsionalDamper(eqx.Module):
-    """Inertia on the collar base, coupled by mud damping and support friction."""
+    """An inertia inside the string, coupled to it by mud damping and the friction of its support.
+
+    It sits at a depth of the string, between `node` and the next node at the fraction `xi`
+    of that element (static: fixed when the case is built); its weight loads the string there
+    and its coupling acts on the string's twist there (`drilljax.io.damper`; the paper's: the
+    collar base, the bit B).
+    """
 
     mass: Scalar  # kg (its weight loads the string and the friction support)
     inertia: Scalar  # kg m^2
-    friction: Scalar  # -, mu_A between damper and collar base
+    friction: Scalar  # -, mu_A between damper and its support
     damping: Scalar  # N m s/rad, c_M
-    friction_radius: Scalar  # m, mean radius at which mu_A acts
+    friction_radius: Scalar  # m, radius at which mu_A acts
+    node: int = eqx.field(static=True)  # the node at or above the damper's base
     enabled: bool = eqx.field(static=True)
+    xi: float = eqx.field(static=True, default=0.0)  # where in the element below `node` the base sits, 0..1
 
 
 class Operation(eqx.Module):
@@ -168,8 +219,12 @@ class Case(eqx.Module):
 
     @property
     def collar(self) -> Section:
-        """The bottom section, which carries impactors and torsional damper."""
+        """The bottom section, which carries the torsional damper."""
         return self.sections[-1]
+
+    def section(self, name: str) -> Section:
+        """The section called `name`."""
+        return next(s for s in self.sections if s.name == name)
 
     @property
     def n_nodes(self) -> int:
@@ -229,7 +284,8 @@ def get(case: Case, key: str):
 def replace(case: Case, key: str, value) -> Case:
     """A copy of `case` with the float leaf at dotted `key` set to `value`.
 
-    Works with traced values, so it is the way to differentiate or `vmap` with
+    A scalar given for a leaf with one value per station (``impactors.clearance``, ...) sets every
+    station's. Works with traced values, so it is the way to differentiate or `vmap` with
     respect to a case parameter:
 
     ```python
@@ -244,6 +300,8 @@ def replace(case: Case, key: str, value) -> Case:
         raise ValueError(f"{key}: fixed when the case is built (it shapes the program), so it cannot be "
                          "replaced in a built case; set it when loading: drilljax.load_case(name, ['KEY=VALUE'])")
     value = jnp.asarray(value, dtype=jnp.result_type(float))
+    if jnp.ndim(value) == 0 and jnp.ndim(old) == 1:  # one value for every station, e.g. impactors.clearance
+        value = jnp.broadcast_to(value, jnp.shape(old))
     if jnp.shape(old) != jnp.shape(value):
         raise ValueError(f"{key}: expected shape {jnp.shape(old)}, got {jnp.shape(value)}")
     return eqx.tree_at(_path_getter(key), case, value)

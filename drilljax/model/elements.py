@@ -31,7 +31,7 @@ _XI = 0.5 * (_GAUSS_X + 1.0)  # points on [0, 1]
 _WQ = 0.5 * _GAUSS_W  # weights on [0, 1]
 
 
-def _shape(xi, L, phi):
+def shape_functions(xi, L, phi):
     """Timoshenko shape functions on ``[v1, psi1, v2, psi2]`` at ``xi = x / L``.
 
     Returns ``(N_v, dN_v/dx, N_psi, dN_psi/dx)``, each of shape ``(..., 4)``.
@@ -82,6 +82,14 @@ def _integrate(f, g, weight, L):
     return L * jnp.einsum("q,q,qi,qj->ij", _WQ, weight, f, g)
 
 
+def shear_parameter(L, outer_diameter, inner_diameter, youngs_modulus, poisson_ratio):
+    """Timoshenko's ``phi = 12 E I / (kappa G A L^2)`` of an element of length `L` (m)."""
+    A, I = area(outer_diameter, inner_diameter), second_moment(outer_diameter, inner_diameter)
+    G = shear_modulus(youngs_modulus, poisson_ratio)
+    kappa = shear_coefficient(outer_diameter, inner_diameter, poisson_ratio)
+    return 12.0 * youngs_modulus * I / (kappa * G * A * L**2)
+
+
 def bending_matrices(L, E, G, rho, A, I, kappa, tension_top, tension_bottom, c_lat):
     """Per-plane ``(4, 4)`` bending matrices on ``[v1, psi1, v2, psi2]``.
 
@@ -96,7 +104,7 @@ def bending_matrices(L, E, G, rho, A, I, kappa, tension_top, tension_bottom, c_l
     inertia) coupling the two planes.
     """
     phi = 12.0 * E * I / (kappa * G * A * L**2)
-    nv, dnv, npsi, dnpsi = _shape(_XI, L, phi)
+    nv, dnv, npsi, dnpsi = shape_functions(_XI, L, phi)
     one = jnp.ones_like(_XI)
     tension = tension_top + (tension_bottom - tension_top) * _XI
     gamma = dnv - npsi  # shear strain per DOF (constant along the element)

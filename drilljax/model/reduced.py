@@ -28,17 +28,19 @@ import numpy as np
 from jax.scipy.linalg import block_diag
 from jaxtyping import Array, Float
 
-from drilljax.model.assembly import NODE_DOFS, PHI, V, assemble, collar_stations
+from drilljax.model.assembly import NODE_DOFS, PHI, V, assemble, collar_interior_nodes
 from drilljax.model.case import Case
 from drilljax.model.modal import blocks, generalized_eigh, sub_block
+from drilljax.model.stations import station_rows
 
 
 class ReducedModel(eqx.Module):
     """Modal matrices of the string and the mode-shape rows of the force nodes.
 
-    Node sets (static, as node indices): `stations` (interior collar nodes, one
-    impactor each), `bit` (node B), `unbalance` (the unbalance point), `outputs`
-    (named points and other nodes whose motion is recorded).
+    Rows (static, as node indices, `nodes`): the interior collar nodes, the bit B, the
+    unbalance point and the named points, whose motion is recorded. The impactor stations,
+    which need not sit on nodes, have rows of their own (`station_lat`, `station_tor`:
+    `drilljax.model.stations`).
     """
 
     lam_lat: Float[Array, " nl"]  # rad^2/s^2
@@ -54,6 +56,8 @@ class ReducedModel(eqx.Module):
     inertia_per_accel: Float[Array, " nt"]
     lat_rows: Float[Array, "nodes nl"]  # lateral shape at each node of `nodes`
     tor_rows: Float[Array, "nodes nt"]  # twist shape at each node of `nodes`
+    station_lat: Float[Array, "ns nl"]  # lateral shape at each impactor station (shape-function interpolation)
+    station_tor: Float[Array, "ns nt"]  # twist shape at each impactor station
     # The same matrices stacked for the full modal vector q = [q_v, q_w, q_t] (n = 2 nl + nt), so
     # that the vector field does a few larger products instead of many small ones:
     stiffness_op: Float[Array, "n n"]  # -Lambda plus the cross-coupled blocks -k_c (v row), +k_c (w row)
@@ -95,12 +99,15 @@ def reduce(case: Case, n_lateral: int, n_torsional: int, extra_nodes=()) -> Redu
     ones[PHI::NODE_DOFS] = 1.0
     drag = -(C @ jnp.asarray(ones))[b.torsion]
     inertia = (M @ jnp.asarray(ones))[b.torsion]
-    nodes = sorted({*collar_stations(case).tolist(), case.node("B"), case.node(case.unbalance.point),
+    td = case.torsional_damper
+    damper = (td.node,) if td.xi == 0.0 else (td.node, td.node + 1)
+    nodes = sorted({*collar_interior_nodes(case).tolist(), case.node("B"), case.node(case.unbalance.point), *damper,
                     *[i for _, i in case.points], *extra_nodes})
     c_lat, c_tor = X.T @ sub_block(C, b.v) @ X, Y.T @ sub_block(C, b.torsion) @ Y
     gyro, kc = X.T @ sub_block(G, b.v, b.w) @ X, X.T @ sub_block(Kc, b.v, b.w) @ X
     lat_rows = _take_rows(X, _rows_for(b.v, V, nodes))
     tor_rows = _take_rows(Y, _rows_for(b.torsion, PHI, nodes))
+    st = station_rows(case)
     return ReducedModel(
         lam_lat=lam_l,
         lam_tor=lam_t,
@@ -113,6 +120,8 @@ def reduce(case: Case, n_lateral: int, n_torsional: int, extra_nodes=()) -> Redu
         inertia_per_accel=Y.T @ inertia,
         lat_rows=lat_rows,
         tor_rows=tor_rows,
+        station_lat=st.lateral[:, b.v] @ X,
+        station_tor=st.twist[:, b.torsion] @ Y,
         **stacked_operators(lam_l, lam_t, c_lat, c_tor, gyro, kc, lat_rows, tor_rows),
         nodes=tuple(nodes),
     )

@@ -118,21 +118,25 @@ def hertz_qk(b_over_a: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
     return 0.5 * jnp.sqrt((1.0 + jnp.exp(log_r)) * D) / K**1.5
 
 
-def contact_stiffness(r_impactor, r_housing, e1, nu1, e2, nu2) -> Float[Array, "..."]:
-    """Hertz stiffness ``k`` (N/m^1.5, ``F = k delta^1.5``) of a sphere in a cylindrical cup (Eq. A1).
+def contact_stiffness(r_impactor, r_housing, e1, nu1, e2, nu2, r_axial=None) -> Float[Array, "..."]:
+    """Hertz stiffness ``k`` (N/m^1.5, ``F = k delta^1.5``) of an impactor in a cylindrical cup (Eq. A1).
 
     **Arguments:**
 
-    - `r_impactor`: sphere (impactor) radius ``R1``, m.
+    - `r_impactor`: the impactor's radius ``R1`` in the plane of the whirl, m.
     - `r_housing`: cup (housing bore) radius ``R2 > R1``, m; ``inf`` gives a flat wall.
     - `e1`, `nu1`: Young's modulus (Pa) and Poisson's ratio of the impactor.
     - `e2`, `nu2`: the same for the collar.
+    - `r_axial`: radius of the impactor's face in the axial plane (the cup is straight along the
+      axis), m: the crown of a slug's contact band; default `r_impactor` (a sphere, the paper's).
 
-    Curvatures (Eqs A4–A5): ``A = (1/R1 - 1/R2)/2``, ``B = 1/(2 R1)``, so
-    ``B/A = R2 / (R2 - R1)``; for ``R2 -> inf`` this is ``(4/3) E* sqrt(R1)``.
+    Curvatures (Eqs A4–A5, the cup concave): ``A = (1/R1 - 1/R2)/2`` in the plane of the whirl,
+    ``B = 1/(2 r_axial)`` along the axis, so for a sphere ``B/A = R2 / (R2 - R1)``; for
+    ``R2 -> inf`` a sphere's is ``(4/3) E* sqrt(R1)``.
     """
     inv_r1, inv_r2 = 1.0 / jnp.asarray(r_impactor, float), 1.0 / jnp.asarray(r_housing, float)
-    A, B = 0.5 * (inv_r1 - inv_r2), 0.5 * inv_r1
+    inv_ra = inv_r1 if r_axial is None else 1.0 / jnp.asarray(r_axial, float)
+    A, B = 0.5 * (inv_r1 - inv_r2), 0.5 * inv_ra
     compliance = (1.0 - nu1**2) / (jnp.pi * e1) + (1.0 - nu2**2) / (jnp.pi * e2)  # delta_1 + delta_2, 1/Pa
     return (4.0 / 3.0) * hertz_qk(B / A) / (compliance * jnp.sqrt(A + B))
 

@@ -22,9 +22,9 @@ import dataclasses
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
+from jax.scipy.linalg import block_diag
 from jaxtyping import Array, Float
 
-from drilljax.model.assembly import collar_stations
 from drilljax.model.case import Case
 from drilljax.model.reduced import ReducedModel, reduce
 from drilljax.physics.bit import bit_torque, damper_coupling_torque
@@ -40,14 +40,16 @@ class VectorField(eqx.Module):
 
     model: ReducedModel
     spin: Float[Array, ""]  # rad/s, the top-drive speed (once spun up)
+    # per impactor: mass, polar inertia, clearance, Hertz stiffness, Hunt-Crossley constant,
+    # friction coefficient, lever arms R1 (impactor) and R2 (cup)
     imp_mass: Float[Array, " ni"]
     imp_inertia: Float[Array, " ni"]
-    clearance: Float[Array, ""]
-    k_contact: Float[Array, ""]
-    alpha: Float[Array, ""]
-    friction: Float[Array, ""]
-    r_impactor: Float[Array, ""]
-    r_housing: Float[Array, ""]
+    clearance: Float[Array, " ni"]
+    k_contact: Float[Array, " ni"]
+    alpha: Float[Array, " ni"]
+    friction: Float[Array, " ni"]
+    r_impactor: Float[Array, " ni"]
+    r_housing: Float[Array, " ni"]
     damper_inertia: Float[Array, ""]
     damper_damping: Float[Array, ""]
     damper_friction_torque: Float[Array, ""]
@@ -62,20 +64,18 @@ class VectorField(eqx.Module):
     # The rows of `model.node_op` that the force laws need, gathered once.
     stations: StationOps
     points: PointOps
+    damper_row: Float[Array, " n"]  # modal twist at the damper's base (the bit's row where it sits there)
     n_lat: int = eqx.field(static=True)
     n_tor: int = eqx.field(static=True)
-    station_rows: tuple[int, ...] = eqx.field(static=True)  # row of each station in the model's node list
     bit_row: int = eqx.field(static=True)
     unbalance_row: int = eqx.field(static=True)
     bit_model: str = eqx.field(static=True)
     damper_enabled: bool = eqx.field(static=True)
+    # The damper's base: on the bit (the paper's, whose twist row it shares) or elsewhere, where
+    # `damper_row` interpolates the twist of the two nodes around it.
+    damper_at_bit: bool = eqx.field(static=True, default=True)
     damping_along: str = eqx.field(static=True, default="relative_velocity")  # contact damping direction
     spin_up: float = eqx.field(static=True, default=0.0)  # s, `top_drive`
-
-    @property
-    def rows(self) -> np.ndarray:
-        """Row of each impactor's collar station in the reduced model's node list."""
-        return np.asarray(self.station_rows, dtype=int)
 
     @property
     def n_imp(self) -> int:
@@ -128,8 +128,9 @@ class VectorField(eqx.Module):
         bit_speed = top_speed + bit_twist_rate
         tob = bit_torque(self.bit_model, bit_speed, self.bit_static, self.bit_ratio, self.bit_lambda,
                          speed_width=self.angular_width, decay_speed=self.coulomb_decay)
+        base_speed = bit_speed if self.damper_at_bit else top_speed + self.damper_row @ y.qd
         if self.damper_enabled:
-            damper = damper_coupling_torque(y.damper_speed - bit_speed, self.damper_damping,
+            damper = damper_coupling_torque(y.damper_speed - base_speed, self.damper_damping,
                                             self.damper_friction_torque, speed_width=self.angular_width)
         else:
             damper = jnp.zeros(())
@@ -138,7 +139,8 @@ class VectorField(eqx.Module):
         unb = self.unbalance_me * w**2 * jnp.stack([jnp.cos(angle), jnp.sin(angle)])
         return Forces(lateral=pos, lateral_velocity=vel, twist_rate=twist_rate, station_pos=st_pos,
                       station_vel=st_vel, station_speed=st_speed, rel_pos=rel_pos, contact=c, bit_speed=bit_speed,
-                      bit_torque=tob, damper_torque=damper, unbalance=unb, top_speed=top_speed,
+                      bit_torque=tob, damper_torque=damper, damper_base_speed=base_speed, unbalance=unb,
+                      top_speed=top_speed,
                       top_accel=top_accel)
 
     def __call__(self, t, y: State, args=None) -> State:
@@ -151,7 +153,8 @@ class VectorField(eqx.Module):
         damping = rate[:n]
         acc = (m.stiffness_op @ y.q - damping + f.top_speed * rate[n:]
                + self.stations.load(f.contact.force_on_collar, f.contact.torque_on_collar)
-               + self.points.load(f.bit_torque + f.damper_torque, f.unbalance))
+               + (self.points.load(f.bit_torque + f.damper_torque, f.unbalance) if self.damper_at_bit
+                  else self.points.load(f.bit_torque, f.unbalance) + f.damper_torque * self.damper_row))
         # mud drag of the rigid rotation, and the inertia of the string that the top drive accelerates
         tor = f.top_speed * m.f0_per_spin
         acc = acc.at[2 * self.n_lat:].add(tor - f.top_accel * m.inertia_per_accel if self.spin_up > 0 else tor)
@@ -173,7 +176,7 @@ class VectorField(eqx.Module):
         if damping is None:
             damping = (self.model.rate_ops @ y.qd)[: self.model.stiffness_op.shape[0]]
         return (y.qd @ damping, jnp.sum(f.contact.dissipated_power),
-                f.damper_torque * (y.damper_speed - f.bit_speed))
+                f.damper_torque * (y.damper_speed - f.damper_base_speed))
 
     def contact_state(self, f: Forces):
         """1.0 for each impactor in contact, else 0.0: within `CONTACT_REACH` smoothing widths
@@ -208,7 +211,7 @@ class VectorField(eqx.Module):
                 + 0.5 * jnp.sum(self.imp_mass * jnp.sum(y.imp_vel**2, -1))
                 + 0.5 * jnp.sum(self.imp_inertia * (y.imp_spin - self.spin)**2)
                 + 0.5 * self.damper_inertia * (y.damper_speed - self.spin)**2 * self.damper_enabled
-                + 0.4 * self.k_contact * jnp.sum(delta**2.5))
+                + 0.4 * jnp.sum(self.k_contact * delta**2.5))
 
 
 def spun_up(vf: VectorField) -> VectorField:
@@ -221,29 +224,37 @@ def build_vector_field(case: Case) -> VectorField:
     """The `VectorField` of a case: reduced model plus force-law parameters."""
     sim, sm = case.simulation, case.smoothing
     model = reduce(case, sim.lateral_modes, sim.torsional_modes)
-    imp, td, collar = case.impactors, case.torsional_damper, case.collar
-    stations = collar_stations(case)
-    masses = imp.masses if imp.enabled else imp.masses[:0]
-    n_imp = masses.shape[0]
-    r2 = imp.radius + imp.clearance
-    k = contact_stiffness(imp.radius, r2, imp.youngs_modulus, imp.poisson_ratio,
-                          collar.youngs_modulus, collar.poisson_ratio)
-    rows = model.rows(stations.tolist()[:n_imp]) if n_imp else np.zeros(0, int)
+    imp, td = case.impactors, case.torsional_damper
+    n_imp = imp.count if imp.enabled else 0
+    on = lambda x: x[:n_imp]  # noqa: E731  (the simulated impactors: all of them, or none)
+    cup = [case.section(name) for name in imp.sections[:n_imp]]
+    e2 = jnp.stack([s.youngs_modulus for s in cup]) if cup else jnp.zeros(0)
+    nu2 = jnp.stack([s.poisson_ratio for s in cup]) if cup else jnp.zeros(0)
+    k = contact_stiffness(on(imp.radius), on(imp.housing_radius), on(imp.youngs_modulus), on(imp.poisson_ratio),
+                          e2, nu2, on(imp.axial_curvature_radius))
     bit_row = int(model.rows([case.node("B")])[0])
     unb_row = int(model.rows([case.node(case.unbalance.point)])[0])
     r = model.lat_rows.shape[0]
+    lat, tor = model.station_lat[:n_imp], model.station_tor[:n_imp]
+    at_bit = td.node == case.node("B") and td.xi == 0.0
+    if at_bit:
+        damper_row = model.node_op[2 * r + bit_row]
+    else:
+        a = int(model.rows([td.node])[0])
+        b = int(model.rows([td.node + 1])[0]) if td.xi > 0 else a
+        damper_row = (1.0 - td.xi) * model.node_op[2 * r + a] + td.xi * model.node_op[2 * r + b]
     return VectorField(
         model=model,
         spin=case.spin,
         spin_up=case.operation.spin_up,
-        imp_mass=masses,
-        imp_inertia=0.5 * masses * imp.radius**2,
-        clearance=imp.clearance,
+        imp_mass=on(imp.masses),
+        imp_inertia=on(imp.polar_inertia),
+        clearance=on(imp.clearance),
         k_contact=k,
-        alpha=imp.alpha,
-        friction=imp.friction,
-        r_impactor=imp.radius,
-        r_housing=r2,
+        alpha=on(imp.alpha),
+        friction=on(imp.friction),
+        r_impactor=on(imp.radius),
+        r_housing=on(imp.housing_radius),
         damper_inertia=td.inertia,
         damper_damping=td.damping,
         damper_friction_torque=td.friction * td.mass * case.gravity * td.friction_radius,
@@ -255,11 +266,12 @@ def build_vector_field(case: Case) -> VectorField:
         sliding_width=sm.sliding_speed,
         angular_width=sm.angular_speed,
         coulomb_decay=sm.coulomb_decay,
-        stations=StationOps(model.node_op[np.concatenate([rows, r + rows, 2 * r + rows])]),
+        stations=StationOps(block_diag(lat, lat, tor)),
         points=PointOps(model.node_op[np.array([2 * r + bit_row, 2 * r + unb_row, unb_row, r + unb_row])]),
+        damper_row=damper_row,
+        damper_at_bit=at_bit,
         n_lat=int(model.lam_lat.shape[0]),
         n_tor=int(model.lam_tor.shape[0]),
-        station_rows=tuple(int(i) for i in rows),
         bit_row=bit_row,
         unbalance_row=unb_row,
         bit_model=case.bit.model,

@@ -22,7 +22,6 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from drilljax.model.assembly import collar_stations
 from drilljax.model.case import Case
 from drilljax.model.modal import RPM
 from drilljax.physics.smoothing import safe_norm
@@ -110,11 +109,11 @@ def whirl_speed(case: Case, result: Result, point: str):
 
 
 def impactor_stations(case: Case, points=REPORTED_POINTS) -> dict[str, int]:
-    """Impactor index of each named point (those the case has) that is the collar station of a
-    simulated impactor (none with ``impactors.enabled = false``)."""
-    if not case.impactors.enabled or case.impactors.masses.shape[0] == 0:
+    """Impactor index of each named point (those the case has) that a simulated impactor's station
+    sits on (none with ``impactors.enabled = false``; a station between nodes is no point's)."""
+    if not case.impactors.enabled or case.impactors.count == 0:
         return {}
-    stations = collar_stations(case).tolist()
+    stations = list(case.impactors.nodes)
     named = dict(case.points)
     return {p: stations.index(named[p]) for p in points if p in named and named[p] in stations}
 

@@ -76,9 +76,9 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
 
 def synchronous_response(vf: VectorField, qt, phasors=None, added_mass=None):
     """Linear steady response of the string (no impactors) to its rotating unbalance at t = 0,
-    plus synchronously rotating lateral loads `phasors` (rows,) complex, ``F_y + i F_z`` at
-    t = 0 at each model row, with point masses `added_mass` (rows,) kg turning rigidly with it
-    (their centripetal load): modal ``(q_v, q_w, dq_v, dq_w)`` at t = 0.
+    plus synchronously rotating lateral loads `phasors` (ni,) complex, ``F_y + i F_z`` at
+    t = 0 at each impactor station, with point masses `added_mass` (ni,) kg at the stations
+    turning rigidly with it (their centripetal load): modal ``(q_v, q_w, dq_v, dq_w)`` at t = 0.
 
     Solves the complex synchronous problem ``(Lambda - W^2 + i W C) Q_v + i W^2 g Q_w + k_c Q_w = F``,
     ``-i W^2 g Q_v - k_c Q_v + (Lambda - W^2 + i W C) Q_w = -i F`` for spin ``W``, with the
@@ -87,14 +87,15 @@ def synchronous_response(vf: VectorField, qt, phasors=None, added_mass=None):
     """
     m, W, nl = vf.model, vf.spin, vf.n_lat
     D = jnp.diag(m.lam_lat) - W**2 * jnp.eye(nl) + 1j * W * m.c_lat
+    S = m.station_lat[: vf.n_imp]
     if added_mass is not None:
-        D = D - W**2 * (m.lat_rows.T * added_mass) @ m.lat_rows
+        D = D - W**2 * (S.T * added_mass) @ S
     G = 1j * W**2 * m.gyro + m.kc
     A = jnp.block([[D, G], [-G, D]])
     angle0 = (m.tor_rows @ qt)[vf.unbalance_row]
     f = vf.unbalance_me * W**2 * jnp.exp(1j * angle0) * m.lat_rows[vf.unbalance_row]
     if phasors is not None:
-        f = f + m.lat_rows.T @ phasors
+        f = f + S.T @ phasors
     Q = jnp.linalg.solve(A, jnp.concatenate([f, -1j * f]))
     return jnp.real(Q[:nl]), jnp.real(Q[nl:]), jnp.real(1j * W * Q[:nl]), jnp.real(1j * W * Q[nl:])
 
@@ -116,19 +117,16 @@ def riding_start(vf: VectorField, iterations: int = 6) -> State:
         return y
     m, nl = vf.model, vf.n_lat
     qt = y.q[2 * nl:]
-    rows = vf.rows
-    n_rows = m.lat_rows.shape[0]
-    added = jnp.zeros(n_rows).at[rows].add(vf.imp_mass)
+    S = m.station_lat[:ni]
 
     def stations(q):
-        p = jnp.stack([m.lat_rows[rows] @ q[:nl], m.lat_rows[rows] @ q[nl:2 * nl]], -1)
+        p = jnp.stack([S @ q[:nl], S @ q[nl:2 * nl]], -1)
         return p, p / jnp.sqrt(jnp.sum(p**2, -1, keepdims=True) + 1e-30)
 
     def respond(q):
         _, u = stations(q)
         load = (vf.imp_mass * vf.spin**2 * vf.clearance)[:, None] * u
-        phasors = jnp.zeros(n_rows, complex).at[rows].add(load[:, 0] + 1j * load[:, 1])
-        return synchronous_response(vf, qt, phasors, added)
+        return synchronous_response(vf, qt, load[:, 0] + 1j * load[:, 1], vf.imp_mass)
 
     def step(q, _):
         qv, qw, _, _ = respond(q)
@@ -138,7 +136,7 @@ def riding_start(vf: VectorField, iterations: int = 6) -> State:
     qv, qw, dv, dw = respond(q)
     q = jnp.concatenate([qv, qw, qt])
     p, u = stations(q)
-    normal = vf.imp_mass * vf.spin**2 * jnp.sqrt(jnp.sum((p + vf.clearance * u) ** 2, -1))
+    normal = vf.imp_mass * vf.spin**2 * jnp.sqrt(jnp.sum((p + vf.clearance[:, None] * u) ** 2, -1))
     pos = p + (vf.clearance + (normal / vf.k_contact) ** (2 / 3))[:, None] * u
     vel = vf.spin * jnp.stack([-pos[:, 1], pos[:, 0]], -1)
     return State(q=q, qd=jnp.concatenate([dv, dw, y.qd[2 * nl:]]), imp_pos=pos, imp_vel=vel,

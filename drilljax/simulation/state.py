@@ -88,7 +88,8 @@ class Forces(eqx.Module):
     contact: ContactForces
     bit_speed: Float[Array, ""]  # rad/s
     bit_torque: Float[Array, ""]  # N m
-    damper_torque: Float[Array, ""]  # N m, of the damper on the collar base
+    damper_torque: Float[Array, ""]  # N m, of the damper on the string at its base
+    damper_base_speed: Float[Array, ""]  # rad/s, the string's absolute rotation speed at the damper's base
     unbalance: Float[Array, " 2"]  # N
     top_speed: Float[Array, ""]  # rad/s, the top drive's
     top_accel: Float[Array, ""]  # rad/s^2, the top drive's

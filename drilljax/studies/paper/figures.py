@@ -84,7 +84,7 @@ def impactor_figure(group: FigureGroup, members: list[tuple]):
         t = np.asarray(res.ts)
         w = np.asarray(dj.window_mask(case, res))
         rel = np.asarray(res.outputs["impactor_rel"])[w, i] * 1e3
-        c = 1e3 * float(case.impactors.clearance)
+        c = 1e3 * float(case.impactors.clearance[i])
         th = np.linspace(0.0, 2 * np.pi, 200)
         ax[0, j].plot(c * np.cos(th), c * np.sin(th), "k--", lw=0.6, label="clearance")
         ax[0, j].plot(rel[:, 0], rel[:, 1], lw=0.4, label="impactor centre")

@@ -1,0 +1,49 @@
+"""(c) and (d) on the buildable space: ``da-buildable``'s slugs, whose radius follows the clearance
+(the cup stays as machined, R2 = 62.5 mm: R1 = R2 - clearance) and whose masses a cup must hold.
+
+- ``--study clearance``: (c) on ``da-buildable`` (even slugs 1.4 m apart): the clearance, 2-30 mm
+  (at 30 mm a 31.8 kg slug is 1.22 m long and still fits the 1.3 m between cups), against the
+  paper's 20 mm;
+- ``--study robust``: (d) on ``da-buildable`` with the masses, the depths (1.2 m pitch, as (e))
+  and the clearance free, the mean whirl at D over 80-100 rpm; the clearance is bounded to 2-25 mm,
+  below the 28 mm at which nine cups 1.1 m long no longer hold the 286.2 kg.
+
+    python optimize/buildable.py --study clearance|robust [--steps N] [--out DIR] [--seed 0]
+"""
+
+import sys
+from dataclasses import replace
+
+import c_clearance
+import d_robust_rpm
+from common import main
+
+STUDIES = {
+    "clearance": replace(
+        c_clearance.STUDY, name="buildable_clearance",
+        title="(c) on the buildable space: slug clearance for da-buildable at 91 rpm, even slugs",
+        overrides=("operation.rpm=91.0",), script="buildable.py --study clearance"),
+    "robust": replace(
+        d_robust_rpm.STUDY, name="buildable_robust",
+        title="(d) on the buildable space: slug masses, depths and clearance for da-buildable, robust over 80-100 rpm",
+        overrides=("operation.rpm=91.0",), free=("masses", "positions", "clearance"),
+        free_choices=("masses", "positions", "clearance"), bounds=(("clearance", 0.002, 0.025),), pitch=1.2,
+        span=(0.6, 11.8), script="buildable.py --study robust"),
+}
+
+
+def split_study(argv):
+    """``(study name or None, the other arguments)`` of a command line with ``--study NAME``."""
+    argv = list(argv)
+    if "--study" not in argv or argv.index("--study") + 1 >= len(argv):
+        return None, argv
+    i = argv.index("--study")
+    return argv[i + 1], argv[:i] + argv[i + 2:]
+
+
+if __name__ == "__main__":
+    name, rest = split_study(sys.argv[1:])
+    if name not in STUDIES:
+        print(f"optimize/buildable.py: error: --study: give one of {', '.join(STUDIES)}", file=sys.stderr)
+        sys.exit(2)
+    sys.exit(main(STUDIES[name], rest, default_case="da-buildable"))
