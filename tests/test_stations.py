@@ -275,3 +275,14 @@ def test_a_fixed_design_does_not_depend_on_the_mesh(source, overrides):
     rows = study(source, ("simulation.duration=4.0", "simulation.window=1.0", *overrides), which=("mesh x 2",))
     assert rows[1]["refinement"] == "mesh x 2" and rows[1]["metrics"].keys() == rows[0]["metrics"].keys()
     assert rows[1]["max_rel_change"] < 0.01, rows[1]
+
+
+@pytest.mark.parametrize("name", ["rob", "da", "da-long"])
+def test_the_paper_cases_keep_one_impactor_per_element_of_the_paper_mesh(name):
+    """The paper's layout: one station on every interior node of its 10-element collar, so that
+    the paper's cases give the numbers they gave when impactors were tied to the mesh."""
+    from drilljax.model.assembly import collar_interior_nodes
+
+    case = drilljax.load_case(name)
+    assert case.collar.elements == 10 and case.impactors.geometry == "paper"
+    assert case.impactors.nodes == tuple(int(n) for n in collar_interior_nodes(case))
