@@ -135,12 +135,13 @@ def _kxy(v: Variant) -> dict:
 
 
 def _contact(v: Variant) -> dict:
-    """The Hertz constant and stiffness of the default steel contact at 10 mm (Eq. A1)."""
+    """The Hertz constant and stiffness of the default steel contact at 10 mm (Eq. A1): da's first
+    station (every station of da is alike)."""
     case = case_of("da", [], v)
     imp = case.impactors
-    r2 = imp.radius + imp.clearance
-    b_over_a = r2 / (r2 - imp.radius)
-    return dict(qk=float(hertz_qk(b_over_a)), k=float(build_vector_field(case).k_contact))
+    r1, r2 = imp.radius[0], imp.housing_radius[0]
+    b_over_a = r2 / (r2 - r1)
+    return dict(qk=float(hertz_qk(b_over_a)), k=float(build_vector_field(case).k_contact[0]))
 
 
 WIDTHS = (0.01, 0.005, 0.002, 0.001, 0.0005, 0.0002)  # m/s
