@@ -104,11 +104,11 @@ def test_gradient_with_respect_to_a_station_depth_matches_finite_differences(rid
     """The impactors ride their walls (no impacts, a smooth response): the gradient of the whirl at D
     with respect to where station 4 sits (6.4 m, between nodes) matches central differences."""
     f = jax.jit(lambda x: _riding(x, riding_case))
-    x0, h = 6.4, 1e-3
+    x0, h = 6.4, 3e-3  # a step where the differences' truncation and round-off are both small
     g = float(jax.grad(f)(x0))
     fd = (float(f(x0 + h)) - float(f(x0 - h))) / (2 * h)
     assert abs(g) > 0
-    assert g == pytest.approx(fd, rel=1e-4)
+    assert g == pytest.approx(fd, rel=1e-5)
 
 
 def _qk_by_hand(b_over_a):
