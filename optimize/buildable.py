@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import c_clearance
 import d_robust_rpm
-from common import main
+from common import main, pop_option
 
 STUDIES = {
     "clearance": replace(
@@ -32,17 +32,8 @@ STUDIES = {
 }
 
 
-def split_study(argv):
-    """``(study name or None, the other arguments)`` of a command line with ``--study NAME``."""
-    argv = list(argv)
-    if "--study" not in argv or argv.index("--study") + 1 >= len(argv):
-        return None, argv
-    i = argv.index("--study")
-    return argv[i + 1], argv[:i] + argv[i + 2:]
-
-
 if __name__ == "__main__":
-    name, rest = split_study(sys.argv[1:])
+    name, rest = pop_option(sys.argv[1:], "--study")
     if name not in STUDIES:
         print(f"optimize/buildable.py: error: --study: give one of {', '.join(STUDIES)}", file=sys.stderr)
         sys.exit(2)

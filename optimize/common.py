@@ -53,7 +53,7 @@ from outputs import json_default, machine, metric_name, plot, report, write_text
 from study import STUDY_FIELDS, Config, Study, UsageError, configure, design_space
 from verification import verify
 
-__all__ = ["main", "run"]
+__all__ = ["main", "pop_option", "run"]
 
 
 def _f(x):
@@ -271,6 +271,16 @@ def _fidelity_overrides(d: dict) -> list[str]:
 
 def cfg_argv(args) -> list[str]:
     return list(getattr(args, "_argv", []))
+
+
+def pop_option(argv, flag: str):
+    """``(VALUE or None, the other arguments)`` of a command line with ``FLAG VALUE`` (a study
+    family's own choice, e.g. ``--subs 3``, taken off before the study's parser sees the rest)."""
+    argv = list(argv)
+    if flag not in argv or argv.index(flag) + 1 >= len(argv):
+        return None, argv
+    i = argv.index(flag)
+    return argv[i + 1], argv[:i] + argv[i + 2:]
 
 
 def main(study: Study, argv=None, default_case: str | None = None) -> int:

@@ -14,7 +14,7 @@ stations: how few subs achieve most of the suppression.
 import math
 import sys
 
-from common import main
+from common import main, pop_option
 from study import Settings, Study
 
 TOTAL = 286.2  # kg, da-buildable's nine slugs
@@ -46,21 +46,12 @@ def study(n: int) -> Study:
     )
 
 
-def split_subs(argv):
-    """``(N, the other arguments)`` of a command line with ``--subs N``."""
-    argv = list(argv)
-    if "--subs" not in argv or argv.index("--subs") + 1 >= len(argv):
-        return None, argv
-    i = argv.index("--subs")
-    try:
-        n = int(argv[i + 1])
-    except ValueError:
-        n = None
-    return n, argv[:i] + argv[i + 2:]
-
-
 if __name__ == "__main__":
-    n, rest = split_subs(sys.argv[1:])
+    value, rest = pop_option(sys.argv[1:], "--subs")
+    try:
+        n = int(value)
+    except (TypeError, ValueError):
+        n = None
     if n not in CHOICES:
         print(f"optimize/f_subs.py: error: --subs: give one of {', '.join(map(str, CHOICES))}", file=sys.stderr)
         sys.exit(2)

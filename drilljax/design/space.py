@@ -56,8 +56,8 @@ class Design(eqx.Module):
         """The design a case has now (the clearance of its first station; 0 without stations)."""
         imp = case.impactors
         clearance = imp.clearance[0] if imp.count else jnp.zeros(())
-        return cls(imp.masses, clearance, *(get(case, k) for k in list(SCALARS.values())[1:]),
-                   positions=imp.offsets)
+        damper = {f: get(case, k) for f, k in SCALARS.items() if f != "clearance"}
+        return cls(masses=imp.masses, clearance=clearance, positions=imp.offsets, **damper)
 
 
 def _logit(p):

@@ -225,18 +225,25 @@ def _check_consistency(c: dict) -> None:
             raise CaseError(f"{key}: unknown point {p!r} (known: {', '.join(sorted(names))})")
 
 
-def node_of_points(c: dict) -> dict[str, int]:
-    """Node index of each named point of a resolved case dict."""
-    starts, node = {}, 0
+def node_coordinate(c: dict, section: str, offset: float) -> tuple[int, float]:
+    """``(first node of `section`, `offset` in that section's element lengths)`` in a resolved case
+    dict: a depth `offset` (m) below the top of `section` lies at node ``first + x``."""
+    first = 0
     for name, s in c["sections"].items():
-        starts[name] = node
-        node += s["elements"]
+        if name == section:
+            return first, offset / (s["length"] / s["elements"])
+        first += s["elements"]
+    raise KeyError(section)
+
+
+def node_of_points(c: dict) -> dict[str, int]:
+    """Node index of each named point of a resolved case dict (the nearest node to its depth)."""
     collar_name, collar = list(c["sections"].items())[-1]
-    a = starts[collar_name]
-    pts = {"O": 0, "A": a, "B": node, "D": a + round(collar["elements"] / 2)}
+    a, _ = node_coordinate(c, collar_name, 0.0)
+    pts = {"O": 0, "A": a, "B": a + collar["elements"], "D": a + round(collar["elements"] / 2)}
     for name, p in c["points"].items():
-        s = c["sections"][p["section"]]
-        pts[name] = starts[p["section"]] + round(p["offset"] / (s["length"] / s["elements"]))
+        first, x = node_coordinate(c, p["section"], p["offset"])
+        pts[name] = first + round(x)
     return pts
 
 

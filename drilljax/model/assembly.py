@@ -14,12 +14,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from drilljax.model.case import Case
-from drilljax.model.elements import element_matrices
+from drilljax.model.elements import NODE_DOFS, PHI, PSI_V, PSI_W, U, V, W, element_matrices
 from drilljax.model.sections import area
 from drilljax.model.stations import station_rows
-
-U, V, W, PHI, PSI_V, PSI_W = range(6)
-NODE_DOFS = 6
 
 
 def dof(node: int, j: int) -> int:

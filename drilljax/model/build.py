@@ -10,7 +10,7 @@ from pathlib import Path
 
 import jax.numpy as jnp
 
-from drilljax.io.casefile import check_duration, load_case_dict, node_of_points
+from drilljax.io.casefile import check_duration, load_case_dict, node_coordinate, node_of_points
 from drilljax.io.stations import OWN, slug_radius, station_value
 from drilljax.model.case import (
     Bit,
@@ -31,27 +31,18 @@ from drilljax.model.sections import area
 
 def station_node(c: dict, station: dict) -> int:
     """The node a station sits on (within 1e-9 of an element's length), or -1 between nodes."""
-    node = 0
-    for name, s in c["sections"].items():
-        if name == station["section"]:
-            x = station["offset"] / (s["length"] / s["elements"])
-            return node + round(x) if abs(x - round(x)) < 1e-9 else -1
-        node += s["elements"]
-    raise KeyError(station["section"])
+    first, x = node_coordinate(c, station["section"], station["offset"])
+    return first + round(x) if abs(x - round(x)) < 1e-9 else -1
 
 
 def damper_position(c: dict) -> dict:
     """``{node, xi}`` of the torsional damper's base: the element holding it and the fraction along it
     (a base on a node is on that node, ``xi = 0``; the bottom of the string is the last node)."""
-    td, node = c["torsional_damper"], 0
-    for name, s in c["sections"].items():
-        if name == td["section"]:
-            x = td["offset"] / (s["length"] / s["elements"])
-            e = min(int(x + 1e-9), s["elements"])
-            xi = x - e
-            return {"node": node + e, "xi": 0.0 if abs(xi) < 1e-9 else float(xi)}
-        node += s["elements"]
-    raise KeyError(td["section"])
+    td = c["torsional_damper"]
+    first, x = node_coordinate(c, td["section"], td["offset"])
+    e = min(int(x + 1e-9), c["sections"][td["section"]]["elements"])
+    xi = x - e
+    return {"node": first + e, "xi": 0.0 if abs(xi) < 1e-9 else float(xi)}
 
 
 def impactors(c: dict) -> Impactors:

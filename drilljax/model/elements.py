@@ -20,6 +20,10 @@ import numpy as np
 
 from drilljax.model.sections import area, second_moment, shear_coefficient, shear_modulus
 
+# A node's DOFs, in the order above (global DOF ``NODE_DOFS * node + j``).
+U, V, W, PHI, PSI_V, PSI_W = range(6)
+NODE_DOFS = 6
+
 # Local indices of each sub-problem inside the 12-DOF element vector.
 PLANE_V = np.array([1, 4, 7, 10])
 PLANE_W = np.array([2, 5, 8, 11])

@@ -17,9 +17,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from drilljax.model.case import Case
-from drilljax.model.elements import shape_functions, shear_parameter
-
-NODE_DOFS, U, V, W, PHI, PSI_V = 6, 0, 1, 2, 3, 4
+from drilljax.model.elements import NODE_DOFS, PHI, PSI_V, V, shape_functions, shear_parameter
 
 
 class StationRows(eqx.Module):
@@ -28,15 +26,6 @@ class StationRows(eqx.Module):
     lateral: Float[Array, "ns dofs"]  # v at each station, from the [v, psi_v] DOFs (the w plane alike)
     twist: Float[Array, "ns dofs"]  # phi at each station
     axial: Float[Array, "ns nodes"]  # each station's share of a load along the string, per node
-
-
-def _first_node(case: Case, name: str) -> int:
-    node = 0
-    for s in case.sections:
-        if s.name == name:
-            return node
-        node += s.elements
-    raise KeyError(name)
 
 
 def station_rows(case: Case) -> StationRows:
@@ -50,7 +39,7 @@ def station_rows(case: Case) -> StationRows:
         x = imp.offsets[i] / h
         e = jnp.clip(jnp.floor(x), 0, sec.elements - 1)
         xi = x - e
-        a = _first_node(case, name) + e.astype(int)
+        a = case.nodes(name)[0] + e.astype(int)
         phi = shear_parameter(h, sec.outer_diameter, sec.inner_diameter, sec.youngs_modulus, sec.poisson_ratio)
         nv = shape_functions(xi, h, phi)[0]
         d = NODE_DOFS * a
@@ -61,14 +50,3 @@ def station_rows(case: Case) -> StationRows:
     if not lat:
         return StationRows(jnp.zeros((0, n_dof)), jnp.zeros((0, n_dof)), jnp.zeros((0, n_nodes)))
     return StationRows(jnp.stack(lat), jnp.stack(tw), jnp.stack(ax))
-
-
-def station_depths(case: Case) -> Float[Array, " ns"]:
-    """Depth (m) of each station below the top O."""
-    top, tops = 0.0, {}
-    for s in case.sections:
-        tops[s.name] = top
-        top = top + s.length
-    imp = case.impactors
-    return jnp.stack([tops[n] + imp.offsets[i] for i, n in enumerate(imp.sections)]) if imp.count \
-        else jnp.zeros(0)

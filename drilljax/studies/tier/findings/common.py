@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
-from drilljax.studies.paper.runs import EVEN, HALF, MODE
-from drilljax.studies.tier.record import Claim, at
+import numpy as np
 
-__all__ = ["EVEN", "HALF", "MODE", "claims", "measure_command"]
+from drilljax.studies.paper.runs import EVEN, HALF, MODE
+from drilljax.studies.tier.record import Claim, Estimate, at
+
+__all__ = ["EVEN", "HALF", "MODE", "claims", "mean_estimate", "measure_command"]
+
+
+def mean_estimate(values) -> Estimate:
+    """The mean of per-start `values` with its standard error (``std / sqrt(n)``, n - 1 degrees)."""
+    x = np.asarray(values, dtype=float)
+    return Estimate(float(x.mean()), float(x.std(ddof=1) / np.sqrt(x.size)))
 
 
 def measure_command(name: str) -> str:

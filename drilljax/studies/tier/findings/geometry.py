@@ -12,8 +12,8 @@ import numpy as np
 from drilljax.io.casefile import read_case_dict, resolve
 from drilljax.simulation.dynamics import build_vector_field
 from drilljax.studies.paper.runs import ENSEMBLE_SEED
-from drilljax.studies.tier.findings.common import EVEN, MODE, claims, measure_command
-from drilljax.studies.tier.record import Claim, Estimate, Measurement, Variant
+from drilljax.studies.tier.findings.common import EVEN, MODE, claims, mean_estimate, measure_command
+from drilljax.studies.tier.record import Claim, Measurement, Variant
 from drilljax.studies.tier.runner import case_of, run_summary, start_of
 
 SLUG = "impactors.geometry='slug'"
@@ -67,17 +67,12 @@ def _slugs(v: Variant, starts: int = STARTS) -> dict:
 
 
 def _mean(measurement, key):
-    def read(r):
-        x = np.asarray(r[measurement][key], dtype=float)
-        return Estimate(float(x.mean()), float(x.std(ddof=1) / np.sqrt(x.size)))
-    return read
+    return lambda r: mean_estimate(r[measurement][key])
 
 
 def _paired(measurement, design):
-    def read(r):
-        d = np.asarray(r[measurement][f"{design}-slug"]) - np.asarray(r[measurement][f"{design}-sphere"])
-        return Estimate(float(d.mean()), float(d.std(ddof=1) / np.sqrt(d.size)))
-    return read
+    return lambda r: mean_estimate(np.asarray(r[measurement][f"{design}-slug"])
+                                   - np.asarray(r[measurement][f"{design}-sphere"]))
 
 
 MEASUREMENTS = [

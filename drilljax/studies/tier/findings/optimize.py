@@ -20,8 +20,8 @@ from drilljax.io.casefile import load_case_dict
 from drilljax.model.build import build
 from drilljax.simulation.metrics import amplitude, bit_speed_stats, rms_radius
 from drilljax.simulation.simulate import check, simulate
-from drilljax.studies.tier.findings.common import measure_command
-from drilljax.studies.tier.record import ROOT, Claim, Estimate, Measurement, Variant
+from drilljax.studies.tier.findings.common import mean_estimate, measure_command
+from drilljax.studies.tier.record import ROOT, Claim, Measurement, Variant
 from drilljax.studies.tier.runner import start_of
 
 RESULTS = ROOT / "optimize" / "results.toml"
@@ -79,17 +79,12 @@ UNITS = {"rms": ("mm", 1e3), "amplitude": ("mm", 1e3), "stick_slip": ("1", 1.0),
 
 
 def _mean(measurement, design, metric, scale):
-    def read(r):
-        x = scale * np.asarray(r[measurement][design][metric], dtype=float)
-        return Estimate(float(x.mean()), float(x.std(ddof=1) / np.sqrt(x.size)))
-    return read
+    return lambda r: mean_estimate(scale * np.asarray(r[measurement][design][metric], dtype=float))
 
 
 def _paired(measurement, design, other, metric, scale):
-    def read(r):
-        d = scale * (np.asarray(r[measurement][design][metric]) - np.asarray(r[measurement][other][metric]))
-        return Estimate(float(d.mean()), float(d.std(ddof=1) / np.sqrt(d.size)))
-    return read
+    return lambda r: mean_estimate(scale * (np.asarray(r[measurement][design][metric])
+                                            - np.asarray(r[measurement][other][metric])))
 
 
 def _study_items(name: str, study: dict):
