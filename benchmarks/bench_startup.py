@@ -61,6 +61,12 @@ def measure(root: Path, repeats: int, reproduce: bool, tmp: str) -> dict:
     """``{row: (seconds, programs)}`` for the drilljax at `root`."""
     out = {}
     base = dict(os.environ)
+    imports = []
+    for _ in range(repeats):  # what every computing command pays first (the same environment for every root)
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import jax.numpy"], check=True, stdin=subprocess.DEVNULL, cwd=tmp)
+        imports.append(time.perf_counter() - t)
+    out["python -c 'import jax'"] = (statistics.median(imports), None)
     for name, argv in INSTANT.items():
         out[name] = (statistics.median(call(argv, root, base, tmp)[0] for _ in range(repeats)), None)
     for name, argv in COMPILING.items():
@@ -88,7 +94,7 @@ def main():
     args = ap.parse_args()
     print(f"{platform.system()} {platform.release()} {platform.machine()}, {os.cpu_count()} CPUs, "
           f"load {os.getloadavg()[0]:.2f}; python {platform.python_version()}, jax {version('jax')}, "
-          f"jaxlib {version('jaxlib')}; CPU device")
+          f"jaxlib {version('jaxlib')}, ml_dtypes {version('ml_dtypes')}; CPU device")
     with tempfile.TemporaryDirectory() as tmp:
         roots = {"now": ROOT}
         if args.before:

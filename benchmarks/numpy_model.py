@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drilljax.io.schema import DAMPING_LAWS
+from drilljax.io.schema import BIT_MODELS, DAMPING_LAWS
 
 # --- smoothing (drilljax.physics.smoothing) -------------------------------------------------------------
 
@@ -162,7 +162,7 @@ class NumpyVectorField:
         p["point_op"] = np.array(vf.points.matrix, dtype=np.float64)
         p["imp_mass"] = np.array(vf.imp_mass, dtype=np.float64)
         p["imp_inertia"] = np.array(vf.imp_inertia, dtype=np.float64)
-        return cls(p, int(vf.n_lat), int(vf.n_tor), int(vf.n_imp), str(vf.bit_model), bool(vf.damper_enabled),
+        return cls(p, int(vf.n_lat), int(vf.n_tor), int(vf.n_imp), BIT_MODELS[int(vf.bit_law)], bool(vf.damper_enabled),
                    str(vf.damping_along))
 
     @property

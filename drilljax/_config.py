@@ -31,6 +31,14 @@ ordered and inside the run; its solves run with ``throw=False`` and report failu
 result codes either way. It takes effect only if drilljax is imported before equinox;
 ``EQX_ON_ERROR=raise`` in the environment restores raising, and the cache then skips those
 programs.
+
+**One-shot programs.** `ONE_SHOT` is the XLA compiler option for programs that run once per
+call on small data (the modal analysis, a run's summary): without the backend's optimisation
+passes they compile in about 60 % of the time and run as fast, since their time is spent in
+LAPACK calls and a few reductions (benchmarks/README.md, "bench_startup.py"). The simulation's
+own program keeps every pass: its vector field runs thousands of times. JAX takes compiler
+options only on a top-level program, so only functions that are never traced inside another
+(they return host values) use it.
 """
 
 import jax  # noqa: E402  (after drilljax._env has set PJRT_NPROC)
@@ -39,3 +47,5 @@ from drilljax._env import SETTINGS
 
 for _name, _value in SETTINGS.items():
     jax.config.update(_name, _value)
+
+ONE_SHOT = {"xla_backend_optimization_level": 0}  # `compiler_options` of a one-shot program

@@ -5,7 +5,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from drilljax.physics.bit import bit_torque, coulomb_torque, damper_coupling_torque, stribeck_torque
+import drilljax as dj
+from drilljax.errors import CaseError
+from drilljax.physics.bit import BIT_MODELS, bit_torque, coulomb_torque, damper_coupling_torque, stribeck_torque
 
 T_STT, RATIO, LAM = 2000.0, 0.8, 0.5  # N m, -, s/rad
 W, DECAY = 1e-3, 0.05  # rad/s
@@ -97,15 +99,26 @@ def test_gradients_finite_at_zero_speed():
 
 
 def test_bit_torque_dispatch_jit_vmap():
+    """The law is data: one compiled program serves every law (also batched over laws), each
+    exactly its own, with its own gradient."""
     omega = jnp.linspace(-1.0, 1.0, 11)
     kw = dict(speed_width=W, decay_speed=DECAY)
-    for model, ref in [("coulomb", coulomb(omega)), ("stribeck", stribeck(omega)), ("none", 0 * omega)]:
-        f = jax.jit(lambda w, t, model=model: bit_torque(model, w, t, RATIO, LAM, **kw))
-        np.testing.assert_allclose(f(omega, T_STT), ref, rtol=1e-14)
-        np.testing.assert_allclose(jax.vmap(f, in_axes=(0, None))(omega, T_STT), ref, rtol=1e-14)
+    f = jax.jit(lambda law, w, t: bit_torque(law, w, t, RATIO, LAM, **kw))
+    refs = {"coulomb": coulomb(omega), "stribeck": stribeck(omega), "none": 0 * omega}
+    for model, ref in refs.items():
+        law = jnp.asarray(BIT_MODELS.index(model))
+        tol = dict(rtol=1e-14, atol=1e-9)  # round-off of a ~2 kN m torque where it crosses 0
+        np.testing.assert_allclose(f(law, omega, T_STT), ref, **tol)
+        np.testing.assert_allclose(jax.vmap(f, in_axes=(None, 0, None))(law, omega, T_STT), ref, **tol)
         # A batch of designs: vmap over the static torque.
-        batch = jax.vmap(f, in_axes=(None, 0))(omega, jnp.array([T_STT, 2 * T_STT]))
-        np.testing.assert_allclose(batch, jnp.stack([ref, 2 * ref]), rtol=1e-14)
+        batch = jax.vmap(f, in_axes=(None, None, 0))(law, omega, jnp.array([T_STT, 2 * T_STT]))
+        np.testing.assert_allclose(batch, jnp.stack([ref, 2 * ref]), **tol)
+        g = jax.grad(lambda w, law=law: f(law, w, T_STT))(0.3)
+        g_ref = {"coulomb": jax.grad(coulomb)(0.3), "stribeck": jax.grad(stribeck)(0.3), "none": 0.0}[model]
+        assert float(g) == pytest.approx(float(g_ref), rel=1e-14, abs=0.0)
+    assert f._cache_size() == 1  # one program for the three laws
+    by_law = jax.vmap(f, in_axes=(0, None, None))(jnp.arange(3), omega, T_STT)
+    np.testing.assert_allclose(by_law, jnp.stack([refs[m] for m in BIT_MODELS]), **tol)
     np.testing.assert_allclose(jax.jit(jax.vmap(damper))(omega), damper(omega), rtol=1e-14)
-    with pytest.raises(ValueError, match="unknown bit torque model"):
-        bit_torque("viscous", omega, T_STT, RATIO, LAM, **kw)
+    with pytest.raises(CaseError, match="bit.model"):
+        dj.load_case("da", ["bit.model='viscous'"])

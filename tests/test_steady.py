@@ -10,6 +10,7 @@ import drilljax as dj
 from drilljax.analysis.steady import fixed_point, rotate, steady_metrics
 from drilljax.design import objectives
 from drilljax.design.space import Design, apply
+from drilljax.io.schema import BIT_MODELS
 from drilljax.simulation import metrics
 from drilljax.simulation.dynamics import build_vector_field
 from drilljax.simulation.simulate import simulate
@@ -215,9 +216,9 @@ def bit_slope(vf):
     there (``sech^2`` of hundreds)."""
     W, T0, L, w = (float(x) for x in (vf.spin, vf.bit_static, vf.bit_lambda, vf.angular_width))
     sa = np.sqrt(W**2 + w**2) - w  # the smoothed |omega| and its slope, as in `drilljax.physics.smoothing`
-    if vf.bit_model == "stribeck":
+    if vf.bit_law == BIT_MODELS.index("stribeck"):
         return T0 * L * (W / (sa + w)) / (1 + L * sa) ** 2
-    assert vf.bit_model == "coulomb"
+    assert vf.bit_law == BIT_MODELS.index("coulomb")
     d = float(vf.coulomb_decay)
     return (1 - float(vf.bit_ratio)) * T0 / d * np.exp(-sa / d) * (W / (sa + w))
 

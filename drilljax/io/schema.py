@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 STARTS = ("rest", "rotating", "straight", "riding")  # `simulation.start`: `drilljax.simulation.starts.initial_state`
+BIT_MODELS = ("coulomb", "stribeck", "none")  # `bit.model`: `drilljax.physics.bit.bit_torque`, `Bit.law`
 DAMPING_LAWS = ("relative_velocity", "normal")  # `impactors.damping_along`: `drilljax.physics.contact.impact_forces`
 IMPACTOR_GEOMETRIES = ("slug", "paper")  # `impactors.geometry`: `drilljax.io.stations`, `drilljax.model.case.Impactors`
 DAMPER_GEOMETRIES = ("cylinder", "paper")  # `torsional_damper.geometry`: `drilljax.io.damper`
@@ -135,7 +136,7 @@ SCHEMA: dict = {
                         0.0125, "positive", static=True),
     },
     "bit": {
-        "model": Key("choice", "-", "Torque-on-bit law.", "coulomb", choices=("coulomb", "stribeck", "none")),
+        "model": Key("choice", "-", "Torque-on-bit law.", "coulomb", choices=BIT_MODELS),
         "static_torque": Key("float", "N m", "T_stt (Coulomb) or T_S0 (Stribeck).", 1000.0, "nonnegative"),
         "torque_per_wob": Key("float", "m", "Added static torque per newton of WOB: T_stt = static_torque + "
                               "torque_per_wob * wob (e.g. 2/3 mu R_bit for a flat cutting face).", 0.0, "nonnegative"),

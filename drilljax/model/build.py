@@ -11,6 +11,7 @@ from pathlib import Path
 import jax.numpy as jnp
 
 from drilljax.io.casefile import check_duration, load_case_dict, node_coordinate, node_of_points
+from drilljax.io.schema import BIT_MODELS
 from drilljax.io.stations import OWN, slug_radius, station_value
 from drilljax.io.wall import wall_sites
 from drilljax.model.case import (
@@ -105,7 +106,7 @@ def build(c: dict) -> Case:
                             spin_up=float(op["spin_up"])),
         bit=Bit(static_torque=f(bit["static_torque"]), torque_per_wob=f(bit["torque_per_wob"]),
                 sliding_ratio=f(bit["sliding_ratio"]),
-                stribeck_lambda=f(bit["stribeck_lambda"]), model=bit["model"]),
+                stribeck_lambda=f(bit["stribeck_lambda"]), law=jnp.asarray(BIT_MODELS.index(bit["model"]))),
         cross_coupling=CrossCoupling(kxy=f(c["cross_coupling"]["kxy"]),
                                      points=tuple(c["cross_coupling"]["points"])),
         unbalance=Unbalance(eccentricity=f(ub["eccentricity"]), mass=f(ub_mass), point=ub["point"]),

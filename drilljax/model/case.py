@@ -13,7 +13,9 @@ import dataclasses
 
 import equinox as eqx
 import jax.numpy as jnp
-from jaxtyping import Array, Float
+from jaxtyping import Array, Float, Int
+
+from drilljax.io.schema import BIT_MODELS
 
 Scalar = Float[Array, ""]
 
@@ -164,7 +166,14 @@ class Bit(eqx.Module):
     torque_per_wob: Scalar  # m, added static torque per N of weight on bit
     sliding_ratio: Scalar  # -, T_sld / T_stt
     stribeck_lambda: Scalar  # s/rad
-    model: str = eqx.field(static=True)  # "coulomb" | "stribeck" | "none"
+    # index of the law in `drilljax.physics.bit.BIT_MODELS` (coulomb, stribeck, none): data, not a
+    # static switch, so that cases that differ only in their bit law share one compiled program
+    law: Int[Array, ""]
+
+    @property
+    def model(self) -> str:
+        """The law's name, ``"coulomb"`` | ``"stribeck"`` | ``"none"`` (outside a trace only)."""
+        return BIT_MODELS[int(self.law)]
 
 
 class CrossCoupling(eqx.Module):

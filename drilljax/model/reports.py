@@ -6,6 +6,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from drilljax._config import ONE_SHOT
 from drilljax.model.assembly import NODE_DOFS, PHI, V, W, assemble, node_depths
 from drilljax.model.case import Case
 from drilljax.model.modal import (
@@ -148,7 +149,7 @@ def modal_analysis(case: Case, rpm=None, count: int = 20, shapes: bool = False,
     )
 
 
-@eqx.filter_jit
+@eqx.filter_jit(compiler_options=ONE_SHOT)
 def _analysis(case, rpm, method):
     """Complex modes and critical speeds in one compiled call (one trace of the assembly)."""
     mats = assemble(case)

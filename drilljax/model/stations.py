@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import equinox as eqx
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
 from drilljax.model.case import Case
@@ -29,24 +30,35 @@ class StationRows(eqx.Module):
 
 
 def station_rows(case: Case) -> StationRows:
-    """`StationRows` of the case's impactor stations (differentiable in their depths and the mesh)."""
+    """`StationRows` of the case's impactor stations (differentiable in their depths and the mesh).
+
+    All stations at once: each takes its section's element length and cross-section, finds the
+    element that holds it, and scatters its shape functions into its row."""
     imp, n_nodes = case.impactors, case.n_nodes
-    n_dof = NODE_DOFS * n_nodes
-    lat, tw, ax = [], [], []
-    for i, name in enumerate(imp.sections):
-        sec = case.section(name)
-        h = sec.length / sec.elements
-        x = imp.offsets[i] / h
-        e = jnp.clip(jnp.floor(x), 0, sec.elements - 1)
-        xi = x - e
-        a = case.nodes(name)[0] + e.astype(int)
-        phi = shear_parameter(h, sec.outer_diameter, sec.inner_diameter, sec.youngs_modulus, sec.poisson_ratio)
-        nv = shape_functions(xi, h, phi)[0]
-        d = NODE_DOFS * a
-        lat.append(jnp.zeros(n_dof).at[jnp.stack([d + V, d + PSI_V, d + NODE_DOFS + V, d + NODE_DOFS + PSI_V])]
-                   .add(nv))
-        tw.append(jnp.zeros(n_dof).at[jnp.stack([d + PHI, d + NODE_DOFS + PHI])].add(jnp.stack([1.0 - xi, xi])))
-        ax.append(jnp.zeros(n_nodes).at[jnp.stack([a, a + 1])].add(jnp.stack([1.0 - xi, xi])))
-    if not lat:
+    n_dof, ns = NODE_DOFS * n_nodes, len(imp.sections)
+    if not ns:
         return StationRows(jnp.zeros((0, n_dof)), jnp.zeros((0, n_dof)), jnp.zeros((0, n_nodes)))
-    return StationRows(jnp.stack(lat), jnp.stack(tw), jnp.stack(ax))
+    names = list(dict.fromkeys(imp.sections))  # each station's section, once
+    secs = [case.section(n) for n in names]
+    which = np.array([names.index(n) for n in imp.sections])
+
+    def per_station(f):
+        return jnp.stack([jnp.asarray(f(sec), float) for sec in secs])[which]
+
+    h = per_station(lambda sec: sec.length / sec.elements)
+    elements = np.array([sec.elements for sec in secs])[which]
+    first = np.array([case.nodes(n)[0] for n in names])[which]
+    x = imp.offsets / h
+    e = jnp.clip(jnp.floor(x), 0, elements - 1)
+    xi = x - e
+    a = first + e.astype(int)  # the node above each station
+    phi = shear_parameter(h, per_station(lambda sec: sec.outer_diameter), per_station(lambda sec: sec.inner_diameter),
+                          per_station(lambda sec: sec.youngs_modulus), per_station(lambda sec: sec.poisson_ratio))
+    nv = shape_functions(xi, h, phi)[0]  # (ns, 4)
+    d = NODE_DOFS * a
+    rows = np.arange(ns)[:, None]
+    linear = jnp.stack([1.0 - xi, xi], -1)
+    lat = jnp.zeros((ns, n_dof)).at[rows, jnp.stack([d + V, d + PSI_V, d + NODE_DOFS + V, d + NODE_DOFS + PSI_V], -1)]
+    tw = jnp.zeros((ns, n_dof)).at[rows, jnp.stack([d + PHI, d + NODE_DOFS + PHI], -1)]
+    ax = jnp.zeros((ns, n_nodes)).at[rows, jnp.stack([a, a + 1], -1)]
+    return StationRows(lat.add(nv), tw.add(linear), ax.add(linear))

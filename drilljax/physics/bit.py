@@ -9,9 +9,10 @@ so all laws are C-infinity with finite gradients at zero speed.
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from drilljax.io.schema import BIT_MODELS
 from drilljax.physics.smoothing import smooth_abs, smooth_sign
 
-BIT_MODELS = ("coulomb", "stribeck", "none")
+__all__ = ["BIT_MODELS", "bit_torque", "coulomb_torque", "damper_coupling_torque", "stribeck_torque"]
 
 
 def coulomb_torque(omega: Float[ArrayLike, "..."], static_torque, sliding_ratio, *, speed_width,
@@ -66,15 +67,11 @@ def damper_coupling_torque(relative_speed: Float[ArrayLike, "..."], damping, fri
     return damping * relative_speed + friction_torque * smooth_sign(relative_speed, speed_width)
 
 
-def bit_torque(model: str, omega, static_torque, sliding_ratio, lam, *, speed_width,
-               decay_speed) -> Float[Array, "..."]:
-    """Torque on bit of the named law: ``"coulomb"``, ``"stribeck"`` (``T_S0 = static_torque``)
-    or ``"none"`` (zero). `model` is a static Python string; see the individual laws for units."""
-    if model == "coulomb":
-        return coulomb_torque(omega, static_torque, sliding_ratio, speed_width=speed_width,
-                              decay_speed=decay_speed)
-    if model == "stribeck":
-        return stribeck_torque(omega, static_torque, lam, speed_width=speed_width)
-    if model == "none":
-        return jnp.zeros_like(jnp.asarray(omega, dtype=float))
-    raise ValueError(f"unknown bit torque model {model!r}; expected one of {BIT_MODELS}")
+def bit_torque(law, omega, static_torque, sliding_ratio, lam, *, speed_width, decay_speed) -> Float[Array, "..."]:
+    """Torque on bit of the law with index `law` in `BIT_MODELS` (`bit_law`): ``"coulomb"``,
+    ``"stribeck"`` (``T_S0 = static_torque``) or ``"none"`` (zero); see the individual laws for
+    units (the case's `Bit.law`). `law` is data, not a Python branch, so that one compiled program serves every law
+    (both laws are evaluated and the chosen one selected: exactly its value and its gradient)."""
+    coulomb = coulomb_torque(omega, static_torque, sliding_ratio, speed_width=speed_width, decay_speed=decay_speed)
+    stribeck = stribeck_torque(omega, static_torque, lam, speed_width=speed_width)
+    return jnp.where(law == 0, coulomb, jnp.where(law == 1, stribeck, jnp.zeros_like(coulomb)))

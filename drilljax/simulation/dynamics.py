@@ -81,7 +81,7 @@ class VectorField(eqx.Module):
     n_tor: int = eqx.field(static=True)
     bit_row: int = eqx.field(static=True)
     unbalance_row: int = eqx.field(static=True)
-    bit_model: str = eqx.field(static=True)
+    bit_law: Array  # index of the torque-on-bit law in `BIT_MODELS` (`drilljax.physics.bit.bit_torque`)
     damper_enabled: bool = eqx.field(static=True)
     # The damper's base: on the bit (the paper's, whose twist row it shares) or elsewhere, where
     # `damper_row` interpolates the twist of the two nodes around it.
@@ -143,7 +143,7 @@ class VectorField(eqx.Module):
                            self.wall_alpha, self.wall_friction, gap_width=self.gap_width,
                            speed_width=self.wall_sliding_width)
         bit_speed = top_speed + bit_twist_rate
-        tob = bit_torque(self.bit_model, bit_speed, self.bit_static, self.bit_ratio, self.bit_lambda,
+        tob = bit_torque(self.bit_law, bit_speed, self.bit_static, self.bit_ratio, self.bit_lambda,
                          speed_width=self.angular_width, decay_speed=self.coulomb_decay)
         base_speed = bit_speed if self.damper_at_bit else top_speed + self.damper_row @ y.qd
         if self.damper_enabled:
@@ -309,7 +309,7 @@ def build_vector_field(case: Case) -> VectorField:
         n_tor=int(model.lam_tor.shape[0]),
         bit_row=bit_row,
         unbalance_row=unb_row,
-        bit_model=case.bit.model,
+        bit_law=case.bit.law,
         damper_enabled=case.torsional_damper.enabled,
         damping_along=imp.damping_along,
     )

@@ -27,9 +27,12 @@ final window, and the share of the window it touches.
 
 from __future__ import annotations
 
+import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
+from drilljax._config import ONE_SHOT
 from drilljax.model.case import Case
 from drilljax.model.modal import RPM
 from drilljax.physics.smoothing import safe_norm
@@ -319,6 +322,46 @@ SUMMARY_FIELDS = {
 }
 
 
+@eqx.filter_jit(compiler_options=ONE_SHOT)
+def _summary_values(case: Case, result: Result) -> dict:
+    """Every number `summary` reports, as jax arrays computed in one compiled program (one
+    program per case layout and run length, instead of one per array operation when run
+    eagerly; a top-level program only, as `ONE_SHOT` requires): ``bit`` (min, max, mean
+    rad/s), per point ``growth``, ``fit`` (rate, stderr), ``amplitude``, ``rms``, ``speed``
+    (m, m/s), per moving point ``ratio`` and ``backward``, per collar point with an impactor
+    ``impactor_speed``, per wall site at a named point ``wall_peak``, ``wall_rms``,
+    ``wall_contact`` (with ``any`` for the first and the last), and the run's ``stick_slip``,
+    ``impacts``, ``impact_rate``, ``contact_fraction``, ``impact_speed``,
+    ``peak_contact_force``, ``ok`` and ``buckled``."""
+    rows = point_rows(case, result)
+    moving = [p for p in rows if p not in case.lateral_pins]
+    sites = wall_sites(case)
+    bit = bit_speed_stats(case, result)
+    return dict(
+        bit=bit,
+        growth={p: whirl_growth_rate(case, result, p) for p in rows},
+        fit={p: whirl_growth_fit(case, result, p) for p in rows},
+        amplitude={p: amplitude(case, result, p) for p in rows},
+        rms={p: rms_radius(case, result, p) for p in rows},
+        speed={p: whirl_speed(case, result, p) for p in rows},
+        ratio={p: whirl_rate_ratio(case, result, p) for p in moving},
+        backward={p: backward_whirl_fraction(case, result, p) for p in moving},
+        impactor_speed={p: impactor_speed(case, result, p) for p in impactor_stations(case)},
+        wall_peak={p: wall_force_peak(case, result, p) for p in sites} | {"any": wall_force_peak(case, result)},
+        wall_rms={p: wall_force_rms(case, result, p) for p in sites},
+        wall_contact={p: wall_contact_fraction(case, result, p) for p in sites}
+        | {"any": wall_contact_fraction(case, result)},
+        stick_slip=stick_slip_flag(case, *bit[:2]),
+        impacts=impacts(result),
+        impact_rate=impact_rate(case, result),
+        contact_fraction=contact_fraction(case, result),
+        impact_speed=impact_speed(case, result),
+        peak_contact_force=jnp.max(result.outputs["contact_force"], initial=0.0),
+        ok=result.ok,
+        buckled=result.buckled,
+    )
+
+
 def summary(case: Case, result: Result) -> dict:
     """JSON-ready summary (host values): amplitudes (mm), whirl speeds (mm/s), whirl growth rates
     (1/s, from the window before the final one to the final one, where the run holds both), the speeds of the
@@ -327,45 +370,38 @@ def summary(case: Case, result: Result) -> dict:
     rate / spin, backward share, forward/backward/mixed), the borehole wall's force and contact where the
     case has one, and whether the string is buckled
     (`Result.buckled`: its lateral motion then diverges, whatever the dampers); `SUMMARY_FIELDS`
-    gives each key's unit and meaning."""
-    stats = bit_speed_stats(case, result)
-    lo, hi, mean = (float(x) / RPM for x in stats)
-    rows = point_rows(case, result)
-    growth = {p: float(whirl_growth_rate(case, result, p)) for p in rows}
-    fits = {p: dict(zip(("rate", "stderr"), (float(x) for x in whirl_growth_fit(case, result, p)), strict=True))
-            | {"dof": GROWTH_PIECES - 2} for p in rows}
-    amp = {p: float(amplitude(case, result, p)) for p in rows}
-    moving = [p for p in rows if p not in case.lateral_pins]
-    backward = {p: float(backward_whirl_fraction(case, result, p)) for p in moving}
-    sites = wall_sites(case)
-    wall = dict(  # without a borehole: no sites, and 0 for `any`
-        wall_force_peak_n={p: float(wall_force_peak(case, result, p)) for p in sites}
-        | {"any": float(wall_force_peak(case, result))},
-        wall_force_rms_n={p: float(wall_force_rms(case, result, p)) for p in sites},
-        wall_contact_fraction={p: float(wall_contact_fraction(case, result, p)) for p in sites}
-        | {"any": float(wall_contact_fraction(case, result))},
-    )
+    gives each key's unit and meaning. The numbers come from one compiled program (`_summary_values`)."""
+    v = jax.device_get(_summary_values(case, result))
+    lo, hi, mean = (float(x) / RPM for x in v["bit"])
+    growth = {p: float(g) for p, g in v["growth"].items()}
+    fits = {p: dict(zip(("rate", "stderr"), (float(x) for x in f), strict=True)) | {"dof": GROWTH_PIECES - 2}
+            for p, f in v["fit"].items()}
+    amp = {p: float(a) for p, a in v["amplitude"].items()}
+    backward = {p: float(f) for p, f in v["backward"].items()}
+    host = lambda d, scale=1.0: {p: scale * float(x) for p, x in d.items()}  # noqa: E731
     return dict(
         amplitude_mm={p: 1e3 * a for p, a in amp.items()},
-        rms_mm={p: 1e3 * float(rms_radius(case, result, p)) for p in rows},
-        whirl_speed_mm_s={p: 1e3 * float(whirl_speed(case, result, p)) for p in rows},
+        rms_mm=host(v["rms"], 1e3),
+        whirl_speed_mm_s=host(v["speed"], 1e3),
         whirl_growth_per_s={p: g for p, g in growth.items() if np.isfinite(g)},
         whirl_growth_fit_per_s={p: f for p, f in fits.items() if np.isfinite(f["rate"]) and np.isfinite(f["stderr"])},
-        impactor_speed_mm_s={p: 1e3 * float(impactor_speed(case, result, p)) for p in impactor_stations(case)},
+        impactor_speed_mm_s=host(v["impactor_speed"], 1e3),
         bit_rpm=dict(min=lo, max=hi, mean=mean),
         top_drive_rpm=float(case.operation.rpm),
-        stick_slip=bool(stick_slip_flag(case, *stats[:2])),
-        impacts=int(impacts(result)),
-        impact_rate=float(impact_rate(case, result)),
-        contact_fraction=float(contact_fraction(case, result)),
-        impact_speed=float(impact_speed(case, result)),
-        peak_contact_force_n=float(jnp.max(result.outputs["contact_force"], initial=0.0)),
-        whirl_rate_ratio={p: float(whirl_rate_ratio(case, result, p)) for p in moving},
+        stick_slip=bool(v["stick_slip"]),
+        impacts=int(v["impacts"]),
+        impact_rate=float(v["impact_rate"]),
+        contact_fraction=float(v["contact_fraction"]),
+        impact_speed=float(v["impact_speed"]),
+        peak_contact_force_n=float(v["peak_contact_force"]),
+        whirl_rate_ratio=host(v["ratio"]),
         backward_whirl_fraction=backward,
         whirl_direction={p: whirl_direction(f, amp[p] > 0) for p, f in backward.items()},
-        **wall,
+        wall_force_peak_n=host(v["wall_peak"]),  # without a borehole: no sites, and 0 for `any`
+        wall_force_rms_n=host(v["wall_rms"]),
+        wall_contact_fraction=host(v["wall_contact"]),
         steps=int(result.steps),
-        ok=bool(result.ok),
-        buckled=bool(result.buckled),
+        ok=bool(v["ok"]),
+        buckled=bool(v["buckled"]),
         lowest_lateral_eigenvalue=float(result.lowest_lateral_eigenvalue),
     )

@@ -10,6 +10,7 @@ random numbers), and differences between designs are not swamped by differences 
 
 from __future__ import annotations
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 
@@ -46,7 +47,7 @@ def initial_state(vf: VectorField, start: str = "rest") -> State:
     m, nl = vf.model, vf.n_lat
     ni = vf.n_imp
     if start in ("rotating", "straight"):
-        tob = bit_torque(vf.bit_model, vf.spin, vf.bit_static, vf.bit_ratio, vf.bit_lambda,
+        tob = bit_torque(vf.bit_law, vf.spin, vf.bit_static, vf.bit_ratio, vf.bit_lambda,
                          speed_width=vf.angular_width, decay_speed=vf.coulomb_decay)
         qt = (vf.spin * m.f0_per_spin + m.tor_rows[vf.bit_row] * tob) / m.lam_tor
         qdt = jnp.zeros_like(qt)
@@ -181,17 +182,24 @@ def random_initial_state(vf: VectorField, key, start: str = "rest", spread: floa
                  imp_spin=y.imp_spin, damper_speed=y.damper_speed, dissipated=y.dissipated)
 
 
+@eqx.filter_jit
 def case_initial_state(case: Case) -> State:
     """The state at t = 0 of a run of `case` from its own start (`simulation.start`,
-    `initial_state`), e.g. to perturb it before a run."""
+    `initial_state`), e.g. to perturb it before a run. One compiled program (model build
+    included) per case layout, like `drilljax.simulation.simulate.simulate`."""
     return initial_state(build_vector_field(case), case.simulation.start)
 
 
 def case_start(case: Case, key=None, spread: float = DEFAULT_SPREAD) -> State | None:
     """The start of a run of `case`: ``None`` (the case's own start) without a PRNG `key`,
-    else the random start `random_initial_state` draws from it."""
+    else the random start `random_initial_state` draws from it (compiled as one program)."""
     if key is None:
         return None
+    return _case_random_start(case, key, spread)
+
+
+@eqx.filter_jit
+def _case_random_start(case: Case, key, spread: float) -> State:
     return random_initial_state(build_vector_field(case), key, case.simulation.start, spread)
 
 
