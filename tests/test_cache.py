@@ -15,6 +15,7 @@ import pytest
 import drilljax
 from drilljax.simulation.cache import _equinox_raises, default_cache_dir, enable_compilation_cache
 from drilljax.simulation.simulate import simulate
+from drilljax.studies.paper.runs import EVEN, KXY, KXY_D20, MODE, OFF, ST_MU035, STRIBECK
 
 
 @pytest.fixture(scope="module")
@@ -144,3 +145,33 @@ def test_progress_and_no_progress_exclude_each_other(capsys):
 
     assert cli.main(["simulate", "da", "--progress", "--no-progress"]) == 2
     assert "not allowed with argument --progress" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("variants", [
+    # the paper's runs without dampers: Coulomb / Stribeck bit, with and without Kxy
+    [OFF, OFF + STRIBECK, OFF + KXY, OFF + STRIBECK + KXY],
+    # with dampers: other masses, clearances, damper friction, spin and bit law
+    [(EVEN,), (MODE,), ST_MU035, KXY_D20, (*KXY_D20, *STRIBECK)],
+])
+def test_cases_that_differ_only_in_values_share_one_program(variants):
+    """The runs `drilljax reproduce` groups here differ in values only (the bit law is data,
+    `Bit.law`), so a function compiled on a case traces once for all of them, as `simulate`
+    does. Counted by tracing a function of the case, which is what keys the compiled program."""
+    import equinox as eqx
+
+    traced = []
+
+    @eqx.filter_jit
+    def spin(case):
+        traced.append(case.bit.law)
+        return case.spin
+
+    for overrides in variants:
+        spin(drilljax.load_case("da", list(overrides)))
+    assert len(traced) == 1
+
+
+def test_the_bit_law_is_data_read_back_by_name():
+    case = drilljax.load_case("da", list(STRIBECK))
+    assert case.bit.model == "stribeck" and int(case.bit.law) == 1
+    assert drilljax.load_case("da", ["bit.model='none'"]).bit.model == "none"
