@@ -364,12 +364,19 @@ def test_the_readme_wall_example_loads(tmp_path):
 @pytest.mark.parametrize("which", ["tolerance", "smoothing"])
 def test_chaotic_wall_statistics_agree_across_refinement(which):
     """rob's collar bouncing in a 166 mm hole (8 mm round it, friction 0.3) is chaotic: its metrics
-    are ensemble statistics. Over 6 random starts (2 s, the last 1 s), the mean share of site-time
-    in contact (0.351 +- 0.008) and D's whirl amplitude (8.74 +- 0.02 mm) agree with the same
-    ensemble at tolerances / 10 or smoothing widths halved within 3 combined standard errors
-    (measured 0.8 and 0.1 SE for the contact, 0.9 and 2.5 SE for the amplitude). (The RMS wall
-    force at D does not: 31.3 +- 1.8 kN against 26.3 +- 0.6 kN at tolerances / 10, the default
-    tolerance under-resolving the impacts' force peaks.)"""
+    are ensemble statistics. Over 12 random starts (2 s, the last 1 s): the mean share of site-time
+    in contact (0.3451 +- 0.0032), D's whirl amplitude (8.705 +- 0.014 mm) and D's RMS wall force
+    (27.24 +- 0.54 kN).
+
+    - Tolerances / 10 is pure numerics: the ensemble must agree within 3 combined standard
+      errors (measured 0.2, 2.1 and 0.2 SE).
+    - Halving the smoothing widths also changes the model a little. Its bias is held, as on the
+      non-chaotic case, to 1 % of the value on top of the 3 SE. Measured: 0.3387 +- 0.0047
+      (1.1 SE), 8.777 +- 0.014 mm (+0.8 %, 3.7 SE: the smoothing's bias shows with 12 starts)
+      and 26.53 +- 0.79 kN (0.7 SE).
+
+    With 6 starts the RMS force had looked 2.7 SE apart under tolerance / 10; with 12 starts it
+    is 0.2 SE apart."""
     from drilljax.simulation.starts import case_start, start_key
 
     base = ["simulation.duration=2.0", "simulation.window=1.0", "simulation.lateral_modes=12",
@@ -380,15 +387,16 @@ def test_chaotic_wall_statistics_agree_across_refinement(which):
     def ensemble(extra):
         c = drilljax.load_case("rob", base + extra)
         rows = []
-        for k in range(6):
+        for k in range(12):
             s = drilljax.summary(c, drilljax.simulate(c, y0=case_start(c, start_key(0, k))))
-            rows.append((s["wall_contact_fraction"]["any"], s["amplitude_mm"]["D"]))
+            rows.append((s["wall_contact_fraction"]["any"], s["amplitude_mm"]["D"], s["wall_force_rms_n"]["D"]))
         a = np.array(rows)
         return a.mean(0), a.std(0, ddof=1) / np.sqrt(len(a))
 
     (m0, se0), (m1, se1) = ensemble([]), ensemble(refined)
     assert m0[0] > 0.2  # the collar does bounce on the wall
-    assert np.all(np.abs(m1 - m0) < 3 * np.sqrt(se0**2 + se1**2)), (m0, se0, m1, se1)
+    bias = {"tolerance": 0.0, "smoothing": 0.01}[which] * np.abs(m0)
+    assert np.all(np.abs(m1 - m0) < 3 * np.sqrt(se0**2 + se1**2) + bias), (m0, se0, m1, se1)
 
 
 def test_a_run_without_impactors_or_wall_writes_a_file_that_reads_back(tmp_path):
