@@ -13,6 +13,7 @@ from drilljax.io.schema import BIT_MODELS
 from drilljax.physics.smoothing import smooth_abs, smooth_sign
 
 __all__ = ["BIT_MODELS", "bit_torque", "coulomb_torque", "damper_coupling_torque", "stribeck_torque"]
+_COULOMB, _STRIBECK = BIT_MODELS.index("coulomb"), BIT_MODELS.index("stribeck")
 
 
 def coulomb_torque(omega: Float[ArrayLike, "..."], static_torque, sliding_ratio, *, speed_width,
@@ -68,10 +69,11 @@ def damper_coupling_torque(relative_speed: Float[ArrayLike, "..."], damping, fri
 
 
 def bit_torque(law, omega, static_torque, sliding_ratio, lam, *, speed_width, decay_speed) -> Float[Array, "..."]:
-    """Torque on bit of the law with index `law` in `BIT_MODELS` (`bit_law`): ``"coulomb"``,
-    ``"stribeck"`` (``T_S0 = static_torque``) or ``"none"`` (zero); see the individual laws for
-    units (the case's `Bit.law`). `law` is data, not a Python branch, so that one compiled program serves every law
-    (both laws are evaluated and the chosen one selected: exactly its value and its gradient)."""
+    """Torque on bit of the law with index `law` in `BIT_MODELS` (the case's `Bit.law`):
+    ``"coulomb"``, ``"stribeck"`` (``T_S0 = static_torque``) or ``"none"`` (zero); see the
+    individual laws for units. `law` is data, not a Python branch, so that one compiled program
+    serves every law (both laws are evaluated and the chosen one selected: exactly its value and
+    its gradient)."""
     coulomb = coulomb_torque(omega, static_torque, sliding_ratio, speed_width=speed_width, decay_speed=decay_speed)
     stribeck = stribeck_torque(omega, static_torque, lam, speed_width=speed_width)
-    return jnp.where(law == 0, coulomb, jnp.where(law == 1, stribeck, jnp.zeros_like(coulomb)))
+    return jnp.where(law == _COULOMB, coulomb, jnp.where(law == _STRIBECK, stribeck, jnp.zeros_like(coulomb)))

@@ -372,15 +372,13 @@ def summary(case: Case, result: Result) -> dict:
     (`Result.buckled`: its lateral motion then diverges, whatever the dampers); `SUMMARY_FIELDS`
     gives each key's unit and meaning. The numbers come from one compiled program (`_summary_values`)."""
     v = jax.device_get(_summary_values(case, result))
+    host = lambda d, scale=1.0: {p: scale * float(x) for p, x in d.items()}  # noqa: E731
     lo, hi, mean = (float(x) / RPM for x in v["bit"])
-    growth = {p: float(g) for p, g in v["growth"].items()}
+    growth, amp, backward = host(v["growth"]), host(v["amplitude"]), host(v["backward"])
     fits = {p: dict(zip(("rate", "stderr"), (float(x) for x in f), strict=True)) | {"dof": GROWTH_PIECES - 2}
             for p, f in v["fit"].items()}
-    amp = {p: float(a) for p, a in v["amplitude"].items()}
-    backward = {p: float(f) for p, f in v["backward"].items()}
-    host = lambda d, scale=1.0: {p: scale * float(x) for p, x in d.items()}  # noqa: E731
     return dict(
-        amplitude_mm={p: 1e3 * a for p, a in amp.items()},
+        amplitude_mm=host(v["amplitude"], 1e3),
         rms_mm=host(v["rms"], 1e3),
         whirl_speed_mm_s=host(v["speed"], 1e3),
         whirl_growth_per_s={p: g for p, g in growth.items() if np.isfinite(g)},
